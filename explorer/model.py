@@ -1,0 +1,476 @@
+"""Reading an OpenSim model (.osim, format 40000) into plain dataclasses.
+
+Only what the potentials need is kept: bodies (inertia, meshes), joints (CustomJoint, PinJoint,
+WeldJoint), coordinates, and each muscle's path and parameters. Anything else that would change a
+number (a wrap object, a constraint, another joint or function type, a path-point type we do not
+model) is refused with an error naming the element and the file, so that no result is silently
+different from OpenSim's.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from defusedxml import ElementTree as SafeET  # refuses entity expansion and external entities
+
+from . import functions as fn
+from .functions import ModelError
+
+ASSETS = Path(__file__).resolve().parent.parent / "assets"
+BUNDLED = {"gait2354": "gait2354_simbody", "gait2392": "gait2392_thelen2003muscle"}
+DEFAULT_MODEL = "gait2354"
+
+
+@dataclass(frozen=True)
+class Mesh:
+    file: str
+    scale: tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class Body:
+    name: str
+    mass: float  # kg
+    mass_center: np.ndarray  # (3,) m, body frame
+    inertia: np.ndarray  # (3, 3) kg m^2 about the mass centre, body axes
+    meshes: tuple[Mesh, ...] = ()
+
+
+@dataclass(frozen=True)
+class Coordinate:
+    name: str
+    default: float  # rad or m
+    range: tuple[float, float]
+    locked: bool = False
+    rotational: bool = True
+
+
+@dataclass(frozen=True)
+class TransformAxis:
+    """One of a CustomJoint's six axes: angle or displacement f(q) along `axis`."""
+
+    name: str  # rotation1..3, translation1..3
+    coordinate: str | None  # None: a constant
+    axis: np.ndarray  # (3,) unit
+    function: object
+
+
+@dataclass(frozen=True)
+class Joint:
+    name: str
+    parent: str  # body name, or "ground"
+    child: str
+    # Offset frames: translation (m) and XYZ body-fixed orientation (rad) in parent / child body.
+    parent_offset: np.ndarray
+    parent_orientation: np.ndarray
+    child_offset: np.ndarray
+    child_orientation: np.ndarray
+    coordinates: tuple[str, ...]
+    axes: tuple[TransformAxis, ...]  # rotations first, then translations, in file order
+
+
+@dataclass(frozen=True)
+class PathPoint:
+    name: str
+    body: str
+    location: np.ndarray  # (3,) m, body frame (for a moving point: value at the default pose)
+    # ConditionalPathPoint: active while coordinate is within [lo, hi] (rad)
+    condition: tuple[str, float, float] | None = None
+    # MovingPathPoint: x, y, z each (coordinate, function) or None for the fixed location value
+    moving: tuple | None = None
+
+
+@dataclass(frozen=True)
+class Muscle:
+    name: str
+    max_isometric_force: float  # N
+    optimal_fiber_length: float  # m
+    tendon_slack_length: float  # m
+    pennation_angle: float  # rad, at optimal fibre length
+    points: tuple[PathPoint, ...]
+
+
+@dataclass(frozen=True, eq=False)  # identity hash: compiled forms are cached per loaded model
+class Model:
+    name: str
+    source: str
+    bodies: dict[str, Body]
+    joints: tuple[Joint, ...]  # topological order: each parent placed before its child
+    coordinates: dict[str, Coordinate]
+    muscles: tuple[Muscle, ...]
+    gravity: np.ndarray = field(default_factory=lambda: np.array([0.0, -9.80665, 0.0]))
+
+    def muscle(self, name: str) -> Muscle:
+        for m in self.muscles:
+            if m.name == name:
+                return m
+        raise KeyError(name)
+
+
+# ---------------------------------------------------------------------------------------------
+# .osim reading
+
+_FUNCTION_TAGS = {"Constant", "LinearFunction", "SimmSpline", "NaturalCubicSpline",
+                  "PiecewiseLinearFunction", "MultiplierFunction"}
+_SUPPORTED_JOINTS = {"CustomJoint", "PinJoint", "WeldJoint"}
+_SUPPORTED_POINTS = {"PathPoint", "ConditionalPathPoint", "MovingPathPoint"}
+_SUPPORTED_MUSCLES = {"Thelen2003Muscle", "Millard2012EquilibriumMuscle", "Millard2012AccelerationMuscle",
+                      "Schutte1993Muscle_Deprecated", "Delp1990Muscle_Deprecated", "RigidTendonMuscle",
+                      "DeGrooteFregly2016Muscle"}
+
+
+class _Reader:
+    def __init__(self, path: Path):
+        self.path = path
+
+    def fail(self, what: str) -> ModelError:
+        return ModelError(f"{self.path.name}: {what}")
+
+    def text(self, el, tag: str, where: str, default: str | None = None) -> str:
+        child = el.find(tag)
+        if child is None or child.text is None:
+            if default is not None:
+                return default
+            raise self.fail(f"{where}: missing <{tag}>")
+        return child.text.strip()
+
+    def floats(self, el, tag: str, where: str, n: int | None = None, default: str | None = None) -> np.ndarray:
+        raw = self.text(el, tag, where, default)
+        try:
+            v = np.array([float(t) for t in raw.split()], dtype=float)
+        except ValueError:
+            raise self.fail(f"{where}: <{tag}> is not numeric: {raw[:40]!r}") from None
+        if n is not None and v.size != n:
+            raise self.fail(f"{where}: <{tag}> needs {n} numbers, got {v.size}")
+        if not np.all(np.isfinite(v)):
+            raise self.fail(f"{where}: <{tag}> has a non-finite value: {raw[:40]!r}")
+        return v
+
+    def number(self, el, tag: str, where: str, default: str | None = None) -> float:
+        return float(self.floats(el, tag, where, 1, default)[0])
+
+    def function(self, el, where: str):
+        """The single function element inside `el` (a TransformAxis or a moving-point axis)."""
+        found = [c for c in el if c.tag in _FUNCTION_TAGS or c.tag.endswith("Function") or c.tag.endswith("Spline")]
+        if not found:
+            raise self.fail(f"{where}: no function")
+        f = found[0]
+        where = f"{where} <{f.tag}>"
+        if f.tag not in _FUNCTION_TAGS:
+            raise self.fail(f"{where}: unsupported function type {f.tag}")
+        try:
+            if f.tag == "Constant":
+                return fn.Constant(self.number(f, "value", where))
+            if f.tag == "LinearFunction":
+                c = self.floats(f, "coefficients", where, 2)
+                return fn.LinearFunction(float(c[0]), float(c[1]))
+            if f.tag == "MultiplierFunction":
+                inner = f.find("function")
+                inner = inner if inner is not None else f
+                return fn.MultiplierFunction(self.number(f, "scale", where, "1"), self.function(inner, where))
+            x = self.floats(f, "x", where)
+            y = self.floats(f, "y", where)
+            if f.tag == "PiecewiseLinearFunction":
+                return fn.PiecewiseLinearFunction(x, y)
+            return fn.simm_spline(x, y) if f.tag == "SimmSpline" else fn.natural_cubic_spline(x, y)
+        except ModelError as e:
+            if str(e).startswith(self.path.name):
+                raise
+            raise self.fail(f"{where}: {e}") from None
+
+    def read(self) -> Model:
+        try:
+            root = SafeET.parse(self.path).getroot()
+        except FileNotFoundError:
+            raise ModelError(f"{self.path}: no such model file") from None
+        except SafeET.ParseError as e:
+            raise ModelError(f"{self.path.name}: not well-formed XML ({e})") from None
+        except Exception as e:  # defusedxml's entity refusals and the like
+            raise ModelError(f"{self.path.name}: refused ({type(e).__name__}: {e})") from None
+        model_el = root.find("Model")
+        if root.tag != "OpenSimDocument" or model_el is None:
+            raise self.fail("not an OpenSim model (<OpenSimDocument><Model> expected)")
+        version = root.get("Version", "")
+        if not version.isdigit() or int(version) < 30000:
+            raise self.fail(f"OpenSimDocument Version={version!r}: only format 30000+ (4.x files, 40000) is read")
+
+        bodies = self.bodies(model_el)
+        joints, coordinates = self.joints(model_el, bodies)
+        muscles = self.muscles(model_el, bodies, coordinates)
+        for cs in model_el.iter("ConstraintSet"):
+            objs = cs.find("objects")
+            if objs is not None and len(objs):
+                raise self.fail(f"ConstraintSet: <{objs[0].tag} name={objs[0].get('name')!r}> is not supported")
+        gravity = self.floats(model_el, "gravity", "Model", 3, "0 -9.80665 0")
+        return Model(model_el.get("name", self.path.stem), str(self.path), bodies, joints, coordinates, muscles, gravity)
+
+    def bodies(self, model_el) -> dict[str, Body]:
+        out = {}
+        for b in model_el.findall("BodySet/objects/Body"):
+            name = b.get("name")
+            where = f"Body {name!r}"
+            wraps = b.find("WrapObjectSet/objects")
+            if wraps is not None and len(wraps):
+                raise self.fail(f"{where}: wrap object <{wraps[0].tag} name={wraps[0].get('name')!r}> is not supported")
+            i = self.floats(b, "inertia", where, 6, "0 0 0 0 0 0")
+            inertia = np.array([[i[0], i[3], i[4]], [i[3], i[1], i[5]], [i[4], i[5], i[2]]])
+            meshes = []
+            for g in b.findall("attached_geometry/Mesh"):
+                meshes.append(Mesh(self.text(g, "mesh_file", where), tuple(self.floats(g, "scale_factors", where, 3, "1 1 1"))))
+            out[name] = Body(name, self.number(b, "mass", where), self.floats(b, "mass_center", where, 3, "0 0 0"),
+                             inertia, tuple(meshes))
+        if not out:
+            raise self.fail("no <BodySet> bodies")
+        return out
+
+    def joints(self, model_el, bodies):
+        joints, coordinates = [], {}
+        for j in model_el.findall("JointSet/objects/*"):
+            name = j.get("name")
+            where = f"{j.tag} {name!r}"
+            if j.tag not in _SUPPORTED_JOINTS:
+                raise self.fail(f"{where}: joint type {j.tag} is not supported (CustomJoint, PinJoint, WeldJoint are)")
+            frames = {}
+            for fr in j.findall("frames/PhysicalOffsetFrame"):
+                frames[fr.get("name")] = (
+                    self.text(fr, "socket_parent", where).rsplit("/", 1)[-1],
+                    self.floats(fr, "translation", where, 3, "0 0 0"),
+                    self.floats(fr, "orientation", where, 3, "0 0 0"),
+                )
+
+            def frame(sock):
+                ref = self.text(j, sock, where)
+                key = ref.rsplit("/", 1)[-1]
+                if key in frames:
+                    return frames[key]
+                if key == "ground" or key in bodies:
+                    return key, np.zeros(3), np.zeros(3)
+                raise self.fail(f"{where}: <{sock}> names unknown frame {ref!r}")
+
+            parent, pt, po = frame("socket_parent_frame")
+            child, ct, co = frame("socket_child_frame")
+            if child not in bodies:
+                raise self.fail(f"{where}: child {child!r} is not a body")
+            coords = []
+            for c in j.findall("coordinates/Coordinate"):
+                cname = c.get("name")
+                cw = f"{where} Coordinate {cname!r}"
+                rng = self.floats(c, "range", cw, 2, "-1e9 1e9")
+                coords.append(cname)
+                coordinates[cname] = Coordinate(cname, self.number(c, "default_value", cw, "0"), (float(rng[0]), float(rng[1])),
+                                                self.text(c, "locked", cw, "false").lower() == "true")
+            axes = self.transform_axes(j, where, coords)
+            for ax in axes:  # a coordinate that only translates is a length, not an angle
+                if ax.coordinate and ax.name.startswith("translation"):
+                    c = coordinates[ax.coordinate]
+                    if not any(a.coordinate == c.name and a.name.startswith("rotation") for a in axes):
+                        coordinates[c.name] = Coordinate(c.name, c.default, c.range, c.locked, rotational=False)
+            joints.append(Joint(name, parent, child, pt, po, ct, co, tuple(coords), axes))
+        return _topological(joints, self), coordinates
+
+    def transform_axes(self, j, where, coords) -> tuple[TransformAxis, ...]:
+        z = np.array([0.0, 0.0, 1.0])
+        if j.tag == "WeldJoint":
+            return ()
+        if j.tag == "PinJoint":
+            if len(coords) != 1:
+                raise self.fail(f"{where}: a PinJoint needs exactly one coordinate")
+            return (TransformAxis("rotation1", coords[0], z, fn.LinearFunction(1.0, 0.0)),)
+        st = j.find("SpatialTransform")
+        if st is None:
+            raise self.fail(f"{where}: missing <SpatialTransform>")
+        axes = []
+        for ta in st.findall("TransformAxis"):
+            aname = ta.get("name")
+            aw = f"{where} TransformAxis {aname!r}"
+            cs = self.text(ta, "coordinates", aw, "").split()
+            if len(cs) > 1:
+                raise self.fail(f"{aw}: a function of {len(cs)} coordinates is not supported")
+            if cs and cs[0] not in coords:
+                raise self.fail(f"{aw}: coordinate {cs[0]!r} is not one of this joint's")
+            axis = self.floats(ta, "axis", aw, 3)
+            norm = np.linalg.norm(axis)
+            if norm == 0:
+                raise self.fail(f"{aw}: zero axis")
+            f = self.function(ta, aw)
+            if not cs and not isinstance(f, fn.Constant):
+                raise self.fail(f"{aw}: a function with no coordinate")
+            if isinstance(f, fn.Constant) and f.value == 0.0:
+                continue  # identity: skipping it changes no number and saves work on every update
+            axes.append(TransformAxis(aname, cs[0] if cs else None, axis / norm, f))
+        return tuple(axes)
+
+    def muscles(self, model_el, bodies, coordinates) -> tuple[Muscle, ...]:
+        out = []
+        forces = model_el.find("ForceSet/objects")
+        for m in list(forces) if forces is not None else []:
+            path_el = m.find("GeometryPath")
+            if path_el is None:
+                continue  # not a path actuator (e.g. a coordinate actuator): no potential to compute
+            name = m.get("name")
+            where = f"{m.tag} {name!r}"
+            if m.tag not in _SUPPORTED_MUSCLES:
+                raise self.fail(f"{where}: force type {m.tag} is not supported")
+            wraps = path_el.find("PathWrapSet/objects")
+            if wraps is not None and len(wraps):
+                raise self.fail(f"{where}: path wrapping <{wraps[0].tag}> is not supported")
+            points = []
+            for p in path_el.findall("PathPointSet/objects/*"):
+                points.append(self.path_point(p, f"{where} {p.tag} {p.get('name')!r}", bodies, coordinates))
+            if len(points) < 2:
+                raise self.fail(f"{where}: a path needs at least two points")
+            out.append(Muscle(
+                name,
+                self.number(m, "max_isometric_force", where),
+                self.number(m, "optimal_fiber_length", where),
+                self.number(m, "tendon_slack_length", where),
+                self.number(m, "pennation_angle_at_optimal", where, "0"),
+                tuple(points),
+            ))
+        return tuple(out)
+
+    def path_point(self, p, where, bodies, coordinates) -> PathPoint:
+        if p.tag not in _SUPPORTED_POINTS:
+            raise self.fail(f"{where}: path point type {p.tag} is not supported")
+        body = self.text(p, "socket_parent_frame", where).rsplit("/", 1)[-1]
+        if body not in bodies:
+            raise self.fail(f"{where}: unknown body {body!r}")
+
+        def coordinate(tag):
+            ref = self.text(p, tag, where).rsplit("/", 1)[-1]
+            if ref not in coordinates:
+                raise self.fail(f"{where}: <{tag}> names unknown coordinate {ref!r}")
+            return ref
+
+        if p.tag == "PathPoint":
+            return PathPoint(p.get("name"), body, self.floats(p, "location", where, 3))
+        if p.tag == "ConditionalPathPoint":
+            rng = self.floats(p, "range", where, 2)
+            return PathPoint(p.get("name"), body, self.floats(p, "location", where, 3),
+                             condition=(coordinate("socket_coordinate"), float(rng[0]), float(rng[1])))
+        moving = []
+        for axis in "xyz":
+            loc = p.find(f"{axis}_location")
+            sock = p.find(f"socket_{axis}_coordinate")
+            if loc is None:
+                raise self.fail(f"{where}: missing <{axis}_location>")
+            f = self.function(loc, f"{where} <{axis}_location>")
+            if sock is None or not (sock.text or "").strip():
+                if not isinstance(f, fn.Constant):
+                    raise self.fail(f"{where}: <{axis}_location> has a function but no coordinate")
+                moving.append((None, f))
+            else:
+                moving.append((coordinate(f"socket_{axis}_coordinate"), f))
+        location = np.array([f(np.array(coordinates[c].default if c else 0.0)) for c, f in moving], dtype=float)
+        return PathPoint(p.get("name"), body, location, moving=tuple(moving))
+
+
+def _topological(joints: list[Joint], reader: _Reader) -> tuple[Joint, ...]:
+    placed, order, pending = {"ground"}, [], list(joints)
+    while pending:
+        ready = [j for j in pending if j.parent in placed]
+        if not ready:
+            raise reader.fail(f"joint {pending[0].name!r}: parent {pending[0].parent!r} is never placed (a loop or a missing joint)")
+        for j in ready:
+            if j.child in placed:
+                raise reader.fail(f"joint {j.name!r}: body {j.child!r} has two parent joints")
+            placed.add(j.child)
+            order.append(j)
+            pending.remove(j)
+    return tuple(order)
+
+
+def read_osim(path: str | Path) -> Model:
+    """Parse an OpenSim 4.x model file."""
+    return _Reader(Path(path)).read()
+
+
+# ---------------------------------------------------------------------------------------------
+# The bundled JSON form: the same dataclasses, so both give identical numbers.
+
+def _arr(v):
+    return np.asarray(v, dtype=float)
+
+
+def to_json(model: Model) -> dict:
+    def axis(a: TransformAxis):
+        return {"name": a.name, "coordinate": a.coordinate, "axis": a.axis.tolist(), "function": fn.to_dict(a.function)}
+
+    def point(p: PathPoint):
+        d = {"name": p.name, "body": p.body, "location": p.location.tolist()}
+        if p.condition:
+            d["condition"] = list(p.condition)
+        if p.moving:
+            d["moving"] = [[c, fn.to_dict(f)] for c, f in p.moving]
+        return d
+
+    return {
+        "format": "explorer-model/1",
+        "credit": "Derived from Delp et al., OpenSim gait2354/gait2392 models, CC BY 3.0",
+        "name": model.name,
+        "source": Path(model.source).name,
+        "gravity": model.gravity.tolist(),
+        "bodies": [{"name": b.name, "mass": b.mass, "mass_center": b.mass_center.tolist(), "inertia": b.inertia.tolist(),
+                    "meshes": [[m.file, list(m.scale)] for m in b.meshes]} for b in model.bodies.values()],
+        "coordinates": [{"name": c.name, "default": c.default, "range": list(c.range), "locked": c.locked,
+                         "rotational": c.rotational} for c in model.coordinates.values()],
+        "joints": [{"name": j.name, "parent": j.parent, "child": j.child, "parent_offset": j.parent_offset.tolist(),
+                    "parent_orientation": j.parent_orientation.tolist(), "child_offset": j.child_offset.tolist(),
+                    "child_orientation": j.child_orientation.tolist(), "coordinates": list(j.coordinates),
+                    "axes": [axis(a) for a in j.axes]} for j in model.joints],
+        "muscles": [{"name": m.name, "max_isometric_force": m.max_isometric_force,
+                     "optimal_fiber_length": m.optimal_fiber_length, "tendon_slack_length": m.tendon_slack_length,
+                     "pennation_angle": m.pennation_angle, "points": [point(p) for p in m.points]} for m in model.muscles],
+    }
+
+
+def from_json(d: dict, source: str) -> Model:
+    if d.get("format") != "explorer-model/1":
+        raise ModelError(f"{Path(source).name}: not an explorer model file (format {d.get('format')!r})")
+    bodies = {b["name"]: Body(b["name"], b["mass"], _arr(b["mass_center"]), _arr(b["inertia"]),
+                              tuple(Mesh(f, tuple(s)) for f, s in b["meshes"])) for b in d["bodies"]}
+    coords = {c["name"]: Coordinate(c["name"], c["default"], tuple(c["range"]), c["locked"], c["rotational"])
+              for c in d["coordinates"]}
+    joints = tuple(Joint(j["name"], j["parent"], j["child"], _arr(j["parent_offset"]), _arr(j["parent_orientation"]),
+                         _arr(j["child_offset"]), _arr(j["child_orientation"]), tuple(j["coordinates"]),
+                         tuple(TransformAxis(a["name"], a["coordinate"], _arr(a["axis"]), fn.from_dict(a["function"]))
+                               for a in j["axes"])) for j in d["joints"])
+
+    def point(p):
+        return PathPoint(p["name"], p["body"], _arr(p["location"]),
+                         condition=tuple(p["condition"]) if "condition" in p else None,
+                         moving=tuple((c, fn.from_dict(f)) for c, f in p["moving"]) if "moving" in p else None)
+
+    muscles = tuple(Muscle(m["name"], m["max_isometric_force"], m["optimal_fiber_length"], m["tendon_slack_length"],
+                           m["pennation_angle"], tuple(point(p) for p in m["points"])) for m in d["muscles"])
+    return Model(d["name"], source, bodies, joints, coords, muscles, _arr(d["gravity"]))
+
+
+def bundled_path(name: str) -> Path:
+    return ASSETS / "models" / f"{name}.json"
+
+
+def load_model(model: str | Path | None = None) -> Model:
+    """The bundled gait2354 (default) or gait2392, an .osim path, or a bundled-format .json path."""
+    if model is None:
+        model = DEFAULT_MODEL
+    key = str(model)
+    if key in BUNDLED:
+        path = bundled_path(key)
+        if not path.exists():
+            raise ModelError(f"bundled model {key!r} is missing ({path}); run scripts/build_assets.py")
+        return from_json(json.loads(path.read_text()), str(path))
+    path = Path(key)
+    if path.suffix.lower() == ".json":
+        try:
+            return from_json(json.loads(path.read_text()), str(path))
+        except FileNotFoundError:
+            raise ModelError(f"{path}: no such model file") from None
+        except (json.JSONDecodeError, KeyError, TypeError) as e:
+            raise ModelError(f"{path.name}: malformed model file ({e})") from None
+    if path.suffix.lower() != ".osim":
+        raise ModelError(f"unknown model {key!r}: use {', '.join(BUNDLED)} or a path to an .osim file")
+    return read_osim(path)

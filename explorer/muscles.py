@@ -1,0 +1,147 @@
+"""Muscle geometry: path points, lengths and moment arms, batched over N postures.
+
+A path is the polyline through its active points (no wrap objects). The moment arm about a
+coordinate is the total derivative r = -dl/dq, computed as virtual work: with unit tension, the
+muscle pulls each active point i with F_i = u_i - u_(i-1) (u: unit vectors along the segments), so
+r_k = sum_i F_i . dp_i/dq_k. Knee translations and moving points enter through dp_i/dq_k.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+
+from .kinematics import Poses, Skeleton
+from .model import Muscle
+
+# The coordinates of the paper's moment arms, in the order of every (..., 4) moment-arm array.
+MOMENT_ARM_COORDINATES = ("hip_flexion_r", "knee_angle_r", "ankle_angle_r", "lumbar_extension")
+
+
+@dataclass(frozen=True)
+class PathSet:
+    """The path points of a set of muscles, flattened into arrays once per model."""
+
+    muscles: tuple[Muscle, ...]
+    body: np.ndarray  # (P,) index into the skeleton's bodies
+    local: np.ndarray  # (P, 3) location in the body frame
+    start: np.ndarray  # (M,) first point of each muscle
+    last: np.ndarray  # (P,) True at each muscle's last point
+    conditional: tuple[tuple[int, int, float, float], ...]  # (point, coordinate column, lo, hi)
+    moving: tuple[tuple[int, tuple], ...]  # (point, ((coordinate column | None, function) x 3))
+
+    @property
+    def names(self) -> list[str]:
+        return [m.name for m in self.muscles]
+
+
+@lru_cache(maxsize=16)
+def _path_set(sk: Skeleton, names: tuple[str, ...]) -> PathSet:
+    muscles = tuple(sk.model.muscle(n) for n in names)
+    body, local, start, last, cond, moving = [], [], [], [], [], []
+    for m in muscles:
+        start.append(len(body))
+        for i, p in enumerate(m.points):
+            slot = len(body)
+            body.append(sk.index(p.body))
+            local.append(p.location)
+            last.append(i == len(m.points) - 1)
+            if p.condition:
+                c, lo, hi = p.condition
+                cond.append((slot, sk.coordinate_index(c), lo, hi))
+            if p.moving:
+                moving.append((slot, tuple((sk.coordinate_index(c) if c else None, f) for c, f in p.moving)))
+    return PathSet(muscles, np.array(body), np.array(local, float), np.array(start), np.array(last),
+                   tuple(cond), tuple(moving))
+
+
+def path_set(sk: Skeleton, names) -> PathSet:
+    return _path_set(sk, tuple(names))
+
+
+@dataclass(frozen=True)
+class MuscleGeometry:
+    points: np.ndarray  # (N, P, 3) ground; an inactive point sits on the active point before it
+    active: np.ndarray  # (N, P) bool
+    lengths: np.ndarray  # (N, M) m
+    moment_arms: np.ndarray  # (N, M, K) m, about the coordinates of the Poses' `wrt`
+
+
+def local_points(ps: PathSet, q: np.ndarray):
+    """(N, P, 3) point locations in their body frames, and for moving points their derivatives
+    {(point, coordinate column): (N, 3)}."""
+    n = q.shape[0]
+    local = np.broadcast_to(ps.local, (n,) + ps.local.shape).copy()
+    dlocal = {}
+    for slot, axes in ps.moving:
+        for a, (c, f) in enumerate(axes):
+            local[:, slot, a] = f(q[:, c]) if c is not None else f.value
+            if c is not None:
+                dlocal.setdefault((slot, c), np.zeros((n, 3)))[:, a] = f.derivative(q[:, c])
+    return local, dlocal
+
+
+def active_points(ps: PathSet, q: np.ndarray) -> np.ndarray:
+    active = np.ones((q.shape[0], len(ps.body)), bool)
+    for slot, c, lo, hi in ps.conditional:
+        active[:, slot] = (q[:, c] >= lo) & (q[:, c] <= hi)
+    return active
+
+
+def _source(ps: PathSet, active: np.ndarray) -> np.ndarray:
+    """(N, P): for each point, the active point that stands in for it (itself when active, else the
+    nearest active point before it in the same muscle, else the one after)."""
+    n, p = active.shape
+    idx = np.broadcast_to(np.arange(p), (n, p))
+    first = np.repeat(ps.start, np.diff(np.append(ps.start, p)))  # (P,) first point of own muscle
+    before = np.maximum.accumulate(np.where(active, idx, -1), axis=1)
+    after = np.minimum.accumulate(np.where(active, idx, p)[:, ::-1], axis=1)[:, ::-1]
+    return np.where(before >= first, before, after)
+
+
+def muscle_geometry(sk: Skeleton, ps: PathSet, poses: Poses, q: np.ndarray, wrt: tuple[str, ...]) -> MuscleGeometry:
+    """Path points, lengths and moment arms about `wrt` (the coordinates `poses` was built with)."""
+    n = q.shape[0]
+    local, dlocal = local_points(ps, q)
+    active = active_points(ps, q)
+    x = poses.transforms
+    xb = x[:, ps.body]  # (N, P, 4, 4)
+    pts = np.einsum("npij,npj->npi", xb[..., :3, :3], local) + xb[..., :3, 3]
+    if ps.conditional:
+        src = _source(ps, active)
+        rows = np.arange(n)[:, None]
+        pts = pts[rows, src]
+        body = ps.body[src]
+    else:
+        src, body = None, np.broadcast_to(ps.body, (n, len(ps.body)))
+
+    # Segment i runs from point i to point i+1 of the same muscle.
+    seg = pts[:, 1:] - pts[:, :-1]
+    seg[:, ps.last[:-1]] = 0.0  # no segment across two muscles
+    seg_len = np.linalg.norm(seg, axis=-1)
+    lengths = np.add.reduceat(seg_len, ps.start, axis=1) if len(ps.body) > 1 else np.zeros((n, len(ps.start)))
+    # reduceat over the segment axis (P-1 long): a muscle's sum ends where the next one starts;
+    # the cross-muscle segment is zero, so the last muscle's trailing index is safe.
+    with np.errstate(invalid="ignore", divide="ignore"):
+        unit = np.where(seg_len[..., None] > 0, seg / seg_len[..., None], 0.0)
+    force = np.zeros_like(pts)  # unit tension's pull on each point
+    force[:, :-1] += unit
+    force[:, 1:] -= unit
+
+    k_count = len(wrt)
+    arms_per_point = np.zeros((n, len(ps.body), k_count))
+    if k_count:
+        moment = np.cross(pts, force)  # (N, P, 3) about the ground origin
+        arms_per_point = np.einsum("npi,nki->npk", moment, poses.angular) + np.einsum("npi,nki->npk", force, poses.linear)
+        arms_per_point *= poses.moves[body]
+        for (slot, c), d in dlocal.items():
+            name = sk.coordinate_names[c]
+            if name not in wrt:
+                continue
+            users = (src == slot) if src is not None else np.eye(len(ps.body), dtype=bool)[slot][None].repeat(n, 0)
+            dp = np.einsum("nij,nj->ni", x[:, ps.body[slot], :3, :3], d)  # moving point's own motion
+            arms_per_point[:, :, wrt.index(name)] += users * np.einsum("npi,ni->np", force, dp)
+    moment_arms = np.add.reduceat(arms_per_point, ps.start, axis=1)
+    return MuscleGeometry(pts, active, lengths, moment_arms)

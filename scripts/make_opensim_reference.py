@@ -1,0 +1,233 @@
+"""Write OpenSim reference data for the explorer's own kinematics and muscle paths.
+
+OpenSim is used only as an oracle here: this script samples postures, asks
+OpenSim for body transforms, muscle lengths, moment arms and active path
+points, and stores them in ``tests/reference/<model>_opensim.npz`` so the
+tests can compare against them without OpenSim installed.
+
+Usage:
+    python scripts/make_opensim_reference.py [--models-dir ../shared/models]
+        [--out tests/reference] [--n 250] [--seed 0]
+
+Relative paths are resolved against the repository root (the parent of this
+script's directory), not the current working directory.
+"""
+
+import argparse
+import time
+from pathlib import Path
+
+import numpy as np
+import opensim as osim
+
+REPO_ROOT = Path(__file__).resolve().parent.parent
+MODEL_FILES = ["gait2354_simbody.osim", "gait2392_thelen2003muscle.osim"]
+MOMENT_ARM_COORDINATES = ["hip_flexion_r", "knee_angle_r", "ankle_angle_r", "lumbar_extension"]
+MAX_PATH_POINTS = 12  # pad size for path_points; checked, raises if exceeded
+
+# Sagittal sit-to-stand ranges (degrees, or metres for translations), sampled in
+# every row. Hip flexion and the pelvis translations go beyond the model's
+# coordinate ranges on purpose: the coordinates are unclamped, so the reference
+# must cover what the explorer may be asked to evaluate.
+SAGITTAL_RANGES = {
+    "pelvis_tilt": (-45.0, 25.0),
+    "hip_flexion_r": (10.0, 140.0),
+    "knee_angle_r": (-115.0, 5.0),
+    "ankle_angle_r": (-20.0, 50.0),
+    "lumbar_extension": (-90.0, 80.0),
+    "pelvis_tx": (-0.5, 0.5),
+    "pelvis_ty": (0.5, 1.2),
+}
+# Off-sagittal coordinates, sampled only in the last fifth of the rows so that
+# 3-D terms (the other rotation axes, pelvis_tz) are exercised too.
+EXTRA_RANGES = {
+    "hip_adduction_r": (-30.0, 30.0),
+    "hip_rotation_r": (-30.0, 30.0),
+    "subtalar_angle_r": (-20.0, 20.0),
+    "mtp_angle_r": (-30.0, 30.0),
+    "pelvis_list": (-20.0, 20.0),
+    "pelvis_rotation": (-20.0, 20.0),
+    "lumbar_bending": (-20.0, 20.0),
+    "lumbar_rotation": (-20.0, 20.0),
+    "pelvis_tz": (-0.3, 0.3),
+}
+TRANSLATIONS = {"pelvis_tx", "pelvis_ty", "pelvis_tz"}
+
+
+def sample_postures(n, seed):
+    """Return {coordinate: (n,) values in rad/m, NaN where the default is kept}.
+
+    Draws depend only on (n, seed), so both models get identical postures.
+    """
+    rng = np.random.default_rng(seed)
+    n_extra = n // 5  # rows 200..249 for n=250
+    postures = {}
+    for name, (lo, hi) in SAGITTAL_RANGES.items():
+        postures[name] = rng.uniform(lo, hi, size=n)
+    for name, (lo, hi) in EXTRA_RANGES.items():
+        column = np.full(n, np.nan)
+        column[n - n_extra:] = rng.uniform(lo, hi, size=n_extra)
+        postures[name] = column
+    for name in postures:
+        if name not in TRANSLATIONS:
+            postures[name] = np.radians(postures[name])
+    return postures
+
+
+def to_homogeneous(transform):
+    T = np.eye(4)
+    R, p = transform.R(), transform.p()
+    for i in range(3):
+        for j in range(3):
+            T[i, j] = R.get(i, j)
+        T[i, 3] = p.get(i)
+    return T
+
+
+def vec3(v):
+    return np.array([v.get(0), v.get(1), v.get(2)])
+
+
+def set_posture(model, state, postures, row):
+    """Default pose, then the sampled coordinates; returns the values read back."""
+    coords = model.getCoordinateSet()
+    for i in range(coords.getSize()):
+        c = coords.get(i)
+        column = postures.get(c.getName())
+        value = c.getDefaultValue() if column is None or np.isnan(column[row]) else column[row]
+        # enforceConstraints=False: no assembly (the models have no constraints)
+        # and no clamping, so the stored value is exactly the requested one.
+        c.setValue(state, float(value), False)
+    model.realizePosition(state)
+    return np.array([coords.get(i).getValue(state) for i in range(coords.getSize())])
+
+
+def finite_difference_check(model, state, muscles, postures, rows, h=1e-6):
+    """Print max |(-dl/dq by central differences) - computeMomentArm| over muscles."""
+    coords = model.getCoordinateSet()
+    worst = 0.0
+    for row in rows:
+        for cname in MOMENT_ARM_COORDINATES:
+            coord = coords.get(cname)
+            set_posture(model, state, postures, row)
+            q0 = coord.getValue(state)
+            analytic = [m.computeMomentArm(state, coord) for m in muscles]
+            lengths = []
+            for q in (q0 + h, q0 - h):
+                coord.setValue(state, q, False)
+                model.realizePosition(state)
+                lengths.append([m.getLength(state) for m in muscles])
+            fd = -(np.array(lengths[0]) - np.array(lengths[1])) / (2 * h)
+            err = np.abs(fd - np.array(analytic))
+            worst = max(worst, err.max())
+            print(f"  FD check row {row:3d} {cname:17s} max|err| = {err.max():.2e} m"
+                  f" ({muscles[int(err.argmax())].getName()})")
+    print(f"  FD check worst over {len(rows)} postures: {worst:.2e} m")
+
+
+def make_reference(model_path, postures, out_path):
+    model = osim.Model(str(model_path))
+    state = model.initSystem()
+    n = len(next(iter(postures.values())))
+
+    coords = model.getCoordinateSet()
+    coordinate_names = [coords.get(i).getName() for i in range(coords.getSize())]
+    unknown = set(postures) - set(coordinate_names)
+    if unknown:
+        raise ValueError(f"{model_path.name}: no coordinates {sorted(unknown)}")
+    bodies = [model.getBodySet().get(i) for i in range(model.getBodySet().getSize())]
+    all_muscles = model.getMuscles()
+    muscles = [all_muscles.get(i) for i in range(all_muscles.getSize())
+               if all_muscles.get(i).getName().endswith("_r")]
+    ma_coords = [coords.get(name) for name in MOMENT_ARM_COORDINATES]
+    B, M, C, K = len(bodies), len(muscles), len(coordinate_names), len(ma_coords)
+
+    coordinate_values = np.empty((n, C))
+    body_transforms = np.empty((n, B, 4, 4))
+    body_com_ground = np.empty((n, B, 3))
+    lengths = np.empty((n, M))
+    moment_arms = np.empty((n, M, K))
+    path_point_counts = np.zeros((n, M), dtype=np.int64)
+    path_points = np.full((n, M, MAX_PATH_POINTS, 3), np.nan)
+
+    for row in range(n):
+        coordinate_values[row] = set_posture(model, state, postures, row)
+        for b, body in enumerate(bodies):
+            body_transforms[row, b] = to_homogeneous(body.getTransformInGround(state))
+            body_com_ground[row, b] = vec3(
+                body.findStationLocationInGround(state, body.getMassCenter()))
+        for m, muscle in enumerate(muscles):
+            path = muscle.getGeometryPath()
+            lengths[row, m] = path.getLength(state)
+            # Current path = active points only (ConditionalPathPoints drop out
+            # outside their coordinate range, MovingPathPoints move with q).
+            current = path.getCurrentPath(state)
+            count = current.getSize()
+            if count > MAX_PATH_POINTS:
+                raise RuntimeError(f"{muscle.getName()} has {count} active points; "
+                                   f"raise MAX_PATH_POINTS")
+            path_point_counts[row, m] = count
+            for j in range(count):
+                path_points[row, m, j] = vec3(current.get(j).getLocationInGround(state))
+        # computeMomentArm works on an internal copy of the state; it still runs
+        # last so nothing read above could see a state it has touched.
+        for m, muscle in enumerate(muscles):
+            for k, coord in enumerate(ma_coords):
+                moment_arms[row, m, k] = muscle.computeMomentArm(state, coord)
+
+    # The requested values must have been kept exactly (no clamping).
+    for name, column in postures.items():
+        requested = np.where(np.isnan(column),
+                             coords.get(name).getDefaultValue(), column)
+        got = coordinate_values[:, coordinate_names.index(name)]
+        if not np.array_equal(requested, got):
+            raise RuntimeError(f"{name}: OpenSim changed the values "
+                               f"(max diff {np.abs(requested - got).max():.3g})")
+
+    np.savez_compressed(
+        out_path,
+        coordinate_names=np.array(coordinate_names),
+        coordinate_values=coordinate_values,
+        body_names=np.array([b.getName() for b in bodies]),
+        body_transforms=body_transforms,
+        body_com_ground=body_com_ground,
+        muscle_names=np.array([m.getName() for m in muscles]),
+        lengths=lengths,
+        moment_arm_coordinates=np.array(MOMENT_ARM_COORDINATES),
+        moment_arms=moment_arms,
+        path_point_counts=path_point_counts,
+        path_points=path_points,
+        opensim_version=np.array(osim.__version__),
+        source_model=np.array(model_path.name),
+    )
+    print(f"{model_path.name}: N={n} C={C} B={B} M={M}, "
+          f"active path points {path_point_counts.min()}..{path_point_counts.max()}"
+          f" -> {out_path}")
+    finite_difference_check(model, state, muscles, postures, rows=[0, 1, 2, n - 1])
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--models-dir", type=Path, default=Path("../shared/models"))
+    parser.add_argument("--out", type=Path, default=Path("tests/reference"))
+    parser.add_argument("--n", type=int, default=250)
+    parser.add_argument("--seed", type=int, default=0)
+    args = parser.parse_args()
+
+    models_dir = (REPO_ROOT / args.models_dir).resolve()  # absolute paths pass through
+    out_dir = (REPO_ROOT / args.out).resolve()
+    out_dir.mkdir(parents=True, exist_ok=True)
+    # OpenSim would otherwise drop an opensim.log into the working directory.
+    osim.Logger.removeFileSink()
+
+    postures = sample_postures(args.n, args.seed)
+    for file_name in MODEL_FILES:
+        start = time.perf_counter()
+        out_path = out_dir / (file_name.split("_")[0] + "_opensim.npz")
+        make_reference(models_dir / file_name, postures, out_path)
+        print(f"  {time.perf_counter() - start:.1f} s, "
+              f"{out_path.stat().st_size / 1024:.0f} KiB")
+
+
+if __name__ == "__main__":
+    main()
