@@ -15,8 +15,7 @@ import numpy as np
 _TINY = 1.0e-5
 
 
-class ModelError(ValueError):
-    """A model file or element the reader cannot represent exactly."""
+from .errors import ModelError
 
 
 @dataclass(frozen=True)

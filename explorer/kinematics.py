@@ -19,7 +19,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from .functions import ModelError
+from .errors import ModelError
 from .model import Joint, Model
 
 

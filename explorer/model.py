@@ -17,7 +17,7 @@ import numpy as np
 from defusedxml import ElementTree as SafeET  # refuses entity expansion and external entities
 
 from . import functions as fn
-from .functions import ModelError
+from .errors import ModelError
 
 ASSETS = Path(__file__).resolve().parent.parent / "assets"
 BUNDLED = {"gait2354": "gait2354_simbody", "gait2392": "gait2392_thelen2003muscle"}

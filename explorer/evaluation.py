@@ -1,0 +1,133 @@
+"""From postures to potentials: the paper's method end to end, batched over postures.
+
+posture (degrees) -> OpenSim coordinates (Eqs. 17-20) -> body poses -> path lengths and moment
+arms -> the 4-link model at that posture -> M, J, R -> M^-1 R and J M^-1 R.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import lru_cache
+
+import numpy as np
+
+from . import kinematics, muscles, planar, potentials, posture
+from .errors import InputError
+from .model import Model
+
+
+@dataclass(frozen=True)
+class Options:
+    pivot: str = "B"  # joint 0 on the floor: B (below the ankle), C (heel) or T (toe)
+    bilateral: bool = False  # both legs move together: leg masses and inertias doubled
+    welded_foot: bool = False  # no joint 0: a 3-DOF chain on a fixed foot
+
+    def __post_init__(self):
+        if self.pivot not in planar.PIVOTS:
+            raise InputError(f"pivot {self.pivot!r}: use one of {', '.join(planar.PIVOTS)}")
+
+
+@dataclass(frozen=True, eq=False)
+class Result:
+    """Everything computed for N postures. Angles in degrees, lengths in m, potentials in m s^-2 N^-1."""
+
+    options: Options
+    postures: np.ndarray  # (N, 5) theta0..theta3, pelvic tilt
+    opensim_angles: np.ndarray  # (N, 5) ankle, knee, hip, lumbar, pelvic tilt
+    coordinates: np.ndarray  # (N, C) every model coordinate (rad, m), in `coordinate_names` order
+    coordinate_names: tuple[str, ...]
+    valid: np.ndarray  # (N,) lumbar flexion within the paper's 90 degrees
+    out_of_range: np.ndarray  # (N, 5) bool per opensim_angles column: outside the model's range
+    muscles: list[str]
+    lengths: np.ndarray  # (N, M)
+    moment_arms: np.ndarray  # (N, M, 4) about hip, knee, ankle, lumbar
+    mass_matrix: np.ndarray  # (N, n, n), n = 4 (3 with the welded foot)
+    com_jacobian: np.ndarray  # (N, 2, n)
+    generalized_forces: np.ndarray  # (N, n, M) R
+    joint_potentials: np.ndarray  # (N, n, M) M^-1 R, rad s^-2 N^-1
+    task_potentials: np.ndarray  # (N, 2, M) J M^-1 R: row 0 progression, row 1 support
+    com: np.ndarray  # (N, 2) whole-body COM, pivot at the origin
+    foot_position: np.ndarray  # (N,) (x_A - x_COM) / leg length
+    planar: planar.PlanarModel
+    bodies: tuple[str, ...]
+    body_transforms: np.ndarray  # (N, B, 4, 4) ground, pivot at the origin
+    path_points: np.ndarray  # (N, P, 3) ground, pivot at the origin
+    path_active: np.ndarray  # (N, P)
+    path_start: np.ndarray  # (M,) first path point of each muscle
+    trunk: np.ndarray = field(default=None)  # (M,) bool: acts inside the rigid HAT
+
+    @property
+    def support(self) -> np.ndarray:
+        """(N, M) vertical COM acceleration per newton."""
+        return self.task_potentials[:, 1]
+
+    @property
+    def progression(self) -> np.ndarray:
+        """(N, M) horizontal (anterior) COM acceleration per newton."""
+        return self.task_potentials[:, 0]
+
+    def muscle_path(self, i: int, muscle: str) -> np.ndarray:
+        """(K, 3) the active path points of one muscle at posture i."""
+        m = self.muscles.index(muscle)
+        end = self.path_start[m + 1] if m + 1 < len(self.muscles) else self.path_points.shape[1]
+        sl = slice(self.path_start[m], end)
+        return self.path_points[i, sl][self.path_active[i, sl]]
+
+
+def right_side_muscles(model: Model) -> list[str]:
+    return [m.name for m in model.muscles if m.name.endswith("_r")]
+
+
+@lru_cache(maxsize=16)
+def _compiled(model: Model):
+    sk = kinematics.skeleton(model, planar.LINK_BODIES)
+    names = right_side_muscles(model)
+    if not names:
+        raise InputError(f"{model.name}: no right-side (*_r) muscles")
+    ps = muscles.path_set(sk, names)
+    cols = [sk.coordinate_index(c) for c in posture.OPENSIM_COORDINATES]
+    ranges = np.array([model.coordinates[c].range for c in posture.OPENSIM_COORDINATES])
+    # A trunk muscle's points are all on the pelvis or torso: it only spans the lumbar joint.
+    hat = {sk.index("pelvis"), sk.index("torso")}
+    trunk = np.array([set(ps.body[ps.start[m]:(ps.start[m + 1] if m + 1 < len(names) else len(ps.body))]) <= hat
+                      for m in range(len(names))])
+    return sk, ps, cols, ranges, trunk, planar.foot_landmarks(model)
+
+
+def evaluate(model: Model, postures, pivot: str = "B", bilateral: bool = False, welded_foot: bool = False,
+             options: Options | None = None) -> Result:
+    """Potentials of every right-side muscle at N postures ((N, 4) theta1..3 + pelvic tilt, or
+    (N, 5) with theta0 first; degrees)."""
+    opts = options or Options(pivot, bilateral, welded_foot)
+    sk, ps, cols, ranges, trunk, landmarks = _compiled(model)
+    p = posture.as_postures(postures)
+    angles = posture.opensim_angles(p)
+    n = len(p)
+    q = kinematics.default_coordinates(sk, n)
+    q[:, cols] = np.radians(angles)
+    wrt = muscles.MOMENT_ARM_COORDINATES
+    poses = kinematics.forward_kinematics(sk, q, wrt)
+    geom = muscles.muscle_geometry(sk, ps, poses, q, wrt)
+    pm = planar.planar_model(sk, poses, landmarks, opts.pivot, opts.bilateral, opts.welded_foot)
+    mm = planar.mass_matrix(pm)
+    jac = planar.com_jacobian(pm)
+    r = potentials.generalized_forces(geom.moment_arms, opts.welded_foot)
+    # Place the model as OpenSim would with pelvis_tx/ty moved so that the pivot sits at the origin.
+    shift3 = np.concatenate([pm.shift, np.zeros((n, 1))], axis=1)
+    transforms = poses.transforms.copy()
+    transforms[..., :3, 3] += shift3[:, None]
+    for c, k in (("pelvis_tx", 0), ("pelvis_ty", 1)):
+        if c in sk.coordinate_names:
+            q[:, sk.coordinate_index(c)] += pm.shift[:, k]
+    jp = potentials.joint_potentials(mm, r)
+    rad = np.radians(angles)
+    out = (rad < ranges[:, 0] - 1e-9) | (rad > ranges[:, 1] + 1e-9)
+    return Result(
+        options=opts, postures=p, opensim_angles=angles, coordinates=q, coordinate_names=sk.coordinate_names,
+        valid=posture.satisfies_constraint(angles), out_of_range=out, muscles=list(ps.names),
+        lengths=geom.lengths, moment_arms=geom.moment_arms, mass_matrix=mm, com_jacobian=jac,
+        generalized_forces=r, joint_potentials=jp, task_potentials=potentials.task_potentials(jac, jp),
+        com=planar.whole_body_com(pm), foot_position=planar.foot_position(pm), planar=pm, bodies=sk.bodies,
+        body_transforms=transforms, path_points=geom.points + shift3[:, None], path_active=geom.active,
+        path_start=ps.start, trunk=trunk,
+    )

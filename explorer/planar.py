@@ -1,0 +1,155 @@
+"""The 4-link sagittal model at each posture, and its planar dynamics (Eqs. 5-13).
+
+Links (the paper's Figure 1): 0 foot (talus + calcn + toes), 1 shank (tibia), 2 thigh (femur),
+3 HAT (pelvis + torso, lumped at the posture's lumbar angle). Joint i sits at the proximal end of
+link i: 0 the pivot on the floor (B by default, or heel C / toe T), 1 the ankle A, 2 the knee K,
+3 the hip H. Every quantity is the OpenSim body's, placed by the posture and projected on the
+sagittal (x-y) plane, so link centres of mass may lie off the line between joints; that is the
+general form of the paper's theta_c (Eq. 6).
+
+All angles theta are relative and counter-clockwise; the Jacobian column of joint j for a point p
+distal to it is z x (p - joint_j). Eq. 5 then gives the mass matrix for any link geometry.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+
+from .errors import InputError, ModelError
+from .kinematics import Poses, Skeleton
+from .meshes import body_meshes
+from .model import Model
+
+LINKS = (("talus_r", "calcn_r", "toes_r"), ("tibia_r",), ("femur_r",), ("pelvis", "torso"))
+LINK_NAMES = ("foot", "shank", "thigh", "HAT")
+LINK_BODIES = tuple(b for link in LINKS for b in link)
+JOINT_NAMES = ("pivot", "A", "K", "H")
+PIVOTS = ("B", "C", "T")
+
+
+@dataclass(frozen=True)
+class FootLandmarks:
+    heel: np.ndarray  # C, (3,) in the calcn frame: (min x, min y, 0) of the calcaneus mesh box
+    toe: np.ndarray  # T, (3,) in the toes frame: (max x, min y, 0) of the toes mesh box
+
+
+@lru_cache(maxsize=16)
+def foot_landmarks(model: Model) -> FootLandmarks:
+    def box(body):
+        meshes = body_meshes(model, body)
+        if not meshes:
+            raise ModelError(f"{model.name}: body {body!r} has no mesh to place the foot landmarks on")
+        v = np.concatenate([m.vertices for m in meshes])
+        return v.min(axis=0), v.max(axis=0)
+
+    (cmin, _), (tmin, tmax) = box("calcn_r"), box("toes_r")
+    return FootLandmarks(np.array([cmin[0], cmin[1], 0.0]), np.array([tmax[0], tmin[1], 0.0]))
+
+
+@dataclass(frozen=True)
+class PlanarModel:
+    """The 2D model at N postures, ground frame with the pivot at the origin (m, kg, kg m^2)."""
+
+    joints: np.ndarray  # (N, 4, 2) pivot, A, K, H
+    link_com: np.ndarray  # (N, 4, 2)
+    link_mass: np.ndarray  # (4,)
+    link_inertia: np.ndarray  # (N, 4) about the link COM, sagittal axis
+    heel: np.ndarray  # (N, 2) C
+    toe: np.ndarray  # (N, 2) T
+    b_point: np.ndarray  # (N, 2) B
+    shift: np.ndarray  # (N, 2) what was added to OpenSim's ground positions to put the pivot at 0
+    welded_foot: bool = False
+
+    @property
+    def free_joints(self) -> np.ndarray:
+        return np.arange(1, 4) if self.welded_foot else np.arange(4)
+
+
+def _point(x: np.ndarray, local: np.ndarray) -> np.ndarray:
+    return np.einsum("nij,j->ni", x[:, :3, :3], local) + x[:, :3, 3]
+
+
+def planar_model(sk: Skeleton, poses: Poses, landmarks: FootLandmarks, pivot: str = "B",
+                 bilateral: bool = False, welded_foot: bool = False) -> PlanarModel:
+    if pivot not in PIVOTS:
+        raise InputError(f"pivot {pivot!r}: use one of {', '.join(PIVOTS)}")
+    model = sk.model
+    x = poses.transforms
+    n = x.shape[0]
+    mass = np.zeros(4)
+    com = np.zeros((n, 4, 2))
+    inertia = np.zeros((n, 4))
+    for i, bodies in enumerate(LINKS):
+        factor = 2.0 if bilateral and i < 3 else 1.0  # both legs move together
+        ms, cs, izz = [], [], []
+        for b in bodies:
+            body = model.bodies[b]
+            xb = x[:, sk.index(b)]
+            r = xb[:, :3, :3]
+            ms.append(body.mass)
+            cs.append(_point(xb, body.mass_center)[:, :2])
+            izz.append(np.einsum("ni,ij,nj->n", r[:, 2], body.inertia, r[:, 2]))  # (R I R^T)_zz
+        ms = np.array(ms)
+        mass[i] = factor * ms.sum()
+        com[:, i] = np.einsum("b,bni->ni", ms, np.array(cs)) / ms.sum()
+        # Parallel-axis theorem: each body's own Izz plus m d^2 to the link centre.
+        d2 = ((np.array(cs) - com[None, :, i]) ** 2).sum(-1)
+        inertia[:, i] = factor * (np.array(izz) + ms[:, None] * d2).sum(0)
+    ankle = x[:, sk.index("talus_r"), :2, 3]
+    knee = x[:, sk.index("tibia_r"), :2, 3]
+    hip = x[:, sk.index("femur_r"), :2, 3]
+    heel = _point(x[:, sk.index("calcn_r")], landmarks.heel)[:, :2]
+    toe = _point(x[:, sk.index("toes_r")], landmarks.toe)[:, :2]
+    ct = toe - heel
+    t = ((ankle - heel) * ct).sum(-1) / (ct * ct).sum(-1)
+    b_point = heel + t[:, None] * ct  # foot of the perpendicular from A to CT
+    origin = {"B": b_point, "C": heel, "T": toe}[pivot]
+    shift = -origin
+    joints = np.stack([origin, ankle, knee, hip], axis=1) + shift[:, None]
+    return PlanarModel(joints, com + shift[:, None], mass, inertia, heel + shift, toe + shift, b_point + shift,
+                       shift, welded_foot)
+
+
+def link_com_jacobians(pm: PlanarModel) -> np.ndarray:
+    """(N, 4, 2, n) d(link COM)/d(theta) for the free joints (Eqs. 7, 9): column j of link i is
+    z x (c_i - joint_j) when joint j is proximal to link i, else zero."""
+    free = pm.free_joints
+    rel = pm.link_com[:, :, None, :] - pm.joints[:, None, free, :]  # (N, 4, n, 2)
+    perp = np.stack([-rel[..., 1], rel[..., 0]], axis=-2)  # (N, 4, 2, n)
+    proximal = free[None, :] <= np.arange(4)[:, None]  # (4, n)
+    return perp * proximal[None, :, None, :]
+
+
+def link_angular_jacobians(pm: PlanarModel) -> np.ndarray:
+    """(4, n) the z row of J_omega_i (Eqs. 10-13): 1 for every joint proximal to link i."""
+    free = pm.free_joints
+    return (free[None, :] <= np.arange(4)[:, None]).astype(float)
+
+
+def mass_matrix(pm: PlanarModel) -> np.ndarray:
+    """Eq. 5: M = sum_i m_i Jv_i^T Jv_i + Jw_i^T I_i Jw_i, (N, n, n)."""
+    jv = link_com_jacobians(pm)
+    jw = link_angular_jacobians(pm)
+    translational = np.einsum("i,niaj,niak->njk", pm.link_mass, jv, jv)
+    rotational = np.einsum("ni,ij,ik->njk", pm.link_inertia, jw, jw)
+    return translational + rotational
+
+
+def whole_body_com(pm: PlanarModel) -> np.ndarray:
+    """(N, 2) mass-weighted mean of the link centres."""
+    return np.einsum("i,nia->na", pm.link_mass, pm.link_com) / pm.link_mass.sum()
+
+
+def com_jacobian(pm: PlanarModel) -> np.ndarray:
+    """(N, 2, n) the whole-body COM Jacobian J of Eq. 14: the mass-weighted link COM Jacobians."""
+    return np.einsum("i,niaj->naj", pm.link_mass, link_com_jacobians(pm)) / pm.link_mass.sum()
+
+
+def foot_position(pm: PlanarModel) -> np.ndarray:
+    """(N,) (x_A - x_COM) / (|AK| + |KH|): negative when the ankle is behind the COM."""
+    a, k, h = pm.joints[:, 1], pm.joints[:, 2], pm.joints[:, 3]
+    leg = np.linalg.norm(k - a, axis=-1) + np.linalg.norm(h - k, axis=-1)
+    return (a[:, 0] - whole_body_com(pm)[:, 0]) / leg

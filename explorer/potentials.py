@@ -1,0 +1,37 @@
+"""Muscle potentials: acceleration per newton of muscle force (Eqs. 1-4 and 14-16).
+
+With the HAT rigid, a muscle's torque about a joint is an internal pair between the two links the
+joint connects, so its generalised force on theta_j is minus its moment arm about the OpenSim
+coordinate that theta_j drives (Eqs. 17-19 give d(ankle)/d(theta1) = -1, d(knee)/d(theta2) = -1,
+d(hip)/d(theta3) = -1 with the pelvis turning with the trunk). theta0 moves the whole body rigidly:
+no muscle acts on it. Trunk muscles span pelvis and torso, inside the rigid HAT: zero potential.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+# Index of hip, knee, ankle, lumbar in a (..., 4) moment-arm array (muscles.MOMENT_ARM_COORDINATES).
+HIP, KNEE, ANKLE, LUMBAR = range(4)
+
+
+def generalized_forces(moment_arms: np.ndarray, welded_foot: bool = False) -> np.ndarray:
+    """R: (N, M, 4) moment arms (hip, knee, ankle, lumbar; m) -> (N, n, M) generalised force per
+    newton of muscle tension on theta0..theta3 (theta1..theta3 with the welded foot); N m / N."""
+    n, m, _ = moment_arms.shape
+    r = np.zeros((n, 4, m))
+    r[:, 1] = -moment_arms[..., ANKLE]
+    r[:, 2] = -moment_arms[..., KNEE]
+    r[:, 3] = -moment_arms[..., HIP]
+    return r[:, 1:] if welded_foot else r
+
+
+def joint_potentials(mass_matrix: np.ndarray, generalized_forces: np.ndarray) -> np.ndarray:
+    """Eq. 4: M^-1 R, (N, n, M) angular acceleration per newton (rad s^-2 N^-1)."""
+    return np.linalg.solve(mass_matrix, generalized_forces)
+
+
+def task_potentials(com_jacobian: np.ndarray, joint_potentials: np.ndarray) -> np.ndarray:
+    """Eq. 16 (static, velocities zero): J M^-1 R, (N, 2, M) COM acceleration per newton
+    (m s^-2 N^-1); row 0 progression (x, anterior), row 1 support (y, up)."""
+    return com_jacobian @ joint_potentials

@@ -1,0 +1,43 @@
+"""Convert the OpenSim models and bone meshes into the project's bundled assets.
+
+    python scripts/build_assets.py [--models-dir ../shared/models]
+
+Writes assets/models/gait2354.json and gait2392.json (the parsed models: numbers only) and
+assets/meshes/<mesh>.npz (vertices and triangles of every mesh the 2D model's bodies carry).
+Derived from Delp et al., OpenSim gait2354/gait2392 models, CC BY 3.0.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from explorer.meshes import MESH_DIR, read_vtp, save_npz
+from explorer.model import BUNDLED, bundled_path, read_osim, to_json
+from explorer.planar import LINK_BODIES
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--models-dir", type=Path, default=ROOT.parent / "shared" / "models")
+    args = ap.parse_args()
+    MESH_DIR.mkdir(parents=True, exist_ok=True)
+    for key, stem in BUNDLED.items():
+        model = read_osim(args.models_dir / f"{stem}.osim")
+        out = bundled_path(key)
+        out.parent.mkdir(parents=True, exist_ok=True)
+        out.write_text(json.dumps(to_json(model), separators=(",", ":")))
+        print(f"{out.relative_to(ROOT)}: {len(model.muscles)} muscles, {out.stat().st_size / 1e3:.0f} kB")
+        for body in LINK_BODIES:
+            for mesh in model.bodies[body].meshes:
+                dst = MESH_DIR / f"{Path(mesh.file).stem}.npz"
+                if not dst.exists():
+                    save_npz(read_vtp(args.models_dir / "Geometry" / mesh.file), dst)
+                    print(f"{dst.relative_to(ROOT)}: {dst.stat().st_size / 1e3:.0f} kB")
+
+
+if __name__ == "__main__":
+    main()
