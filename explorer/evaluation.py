@@ -16,6 +16,10 @@ from .errors import InputError
 from .model import Model
 
 
+# From this many postures on, muscle geometry is computed per distinct joint pose (same numbers).
+GROUPED_FROM = 64
+
+
 @dataclass(frozen=True)
 class Options:
     pivot: str = "B"  # joint 0 on the floor: B (below the ankle), C (heel) or T (toe)
@@ -51,8 +55,8 @@ class Result:
     planar: planar.PlanarModel
     bodies: tuple[str, ...]
     body_transforms: np.ndarray  # (N, B, 4, 4) ground, pivot at the origin
-    path_points: np.ndarray  # (N, P, 3) ground, pivot at the origin
-    path_active: np.ndarray  # (N, P)
+    path_points: np.ndarray | None  # (N, P, 3) ground, pivot at the origin (None with paths=False)
+    path_active: np.ndarray | None  # (N, P)
     path_start: np.ndarray  # (M,) first path point of each muscle
     trunk: np.ndarray = field(default=None)  # (M,) bool: acts inside the rigid HAT
 
@@ -95,9 +99,10 @@ def _compiled(model: Model):
 
 
 def evaluate(model: Model, postures, pivot: str = "B", bilateral: bool = False, welded_foot: bool = False,
-             options: Options | None = None) -> Result:
+             options: Options | None = None, paths: bool = True) -> Result:
     """Potentials of every right-side muscle at N postures ((N, 4) theta1..3 + pelvic tilt, or
-    (N, 5) with theta0 first; degrees)."""
+    (N, 5) with theta0 first; degrees). `paths=False` skips the muscle path points (drawing only),
+    which a large grid does not need."""
     opts = options or Options(pivot, bilateral, welded_foot)
     sk, ps, cols, ranges, trunk, landmarks = _compiled(model)
     p = posture.as_postures(postures)
@@ -106,12 +111,21 @@ def evaluate(model: Model, postures, pivot: str = "B", bilateral: bool = False, 
     q = kinematics.default_coordinates(sk, n)
     q[:, cols] = np.radians(angles)
     wrt = muscles.MOMENT_ARM_COORDINATES
-    poses = kinematics.forward_kinematics(sk, q, wrt)
-    geom = muscles.muscle_geometry(sk, ps, poses, q, wrt)
+    if n < GROUPED_FROM:
+        poses = kinematics.forward_kinematics(sk, q, wrt)
+        geom = muscles.muscle_geometry(sk, ps, poses, q, wrt)
+        lengths, arms, points, active = geom.lengths, geom.moment_arms, geom.points, geom.active
+    else:  # many postures: each muscle once per distinct pose of the joints it crosses
+        poses = kinematics.forward_kinematics(sk, q)
+        lengths, arms = muscles.lengths_and_moment_arms(sk, ps, q, wrt)
+        points = active = None
+        if paths:
+            geom = muscles.muscle_geometry(sk, ps, poses, q, ())
+            points, active = geom.points, geom.active
     pm = planar.planar_model(sk, poses, landmarks, opts.pivot, opts.bilateral, opts.welded_foot)
     mm = planar.mass_matrix(pm)
     jac = planar.com_jacobian(pm)
-    r = potentials.generalized_forces(geom.moment_arms, opts.welded_foot)
+    r = potentials.generalized_forces(arms, opts.welded_foot)
     # Place the model as OpenSim would with pelvis_tx/ty moved so that the pivot sits at the origin.
     shift3 = np.concatenate([pm.shift, np.zeros((n, 1))], axis=1)
     transforms = poses.transforms.copy()
@@ -125,9 +139,9 @@ def evaluate(model: Model, postures, pivot: str = "B", bilateral: bool = False, 
     return Result(
         options=opts, postures=p, opensim_angles=angles, coordinates=q, coordinate_names=sk.coordinate_names,
         valid=posture.satisfies_constraint(angles), out_of_range=out, muscles=list(ps.names),
-        lengths=geom.lengths, moment_arms=geom.moment_arms, mass_matrix=mm, com_jacobian=jac,
+        lengths=lengths, moment_arms=arms, mass_matrix=mm, com_jacobian=jac,
         generalized_forces=r, joint_potentials=jp, task_potentials=potentials.task_potentials(jac, jp),
         com=planar.whole_body_com(pm), foot_position=planar.foot_position(pm), planar=pm, bodies=sk.bodies,
-        body_transforms=transforms, path_points=geom.points + shift3[:, None], path_active=geom.active,
+        body_transforms=transforms, path_points=None if points is None else points + shift3[:, None], path_active=active,
         path_start=ps.start, trunk=trunk,
     )

@@ -70,21 +70,28 @@ class _CubicPieces:
 
     def _interval(self, x):
         x = np.asarray(x, dtype=float)
-        i = np.clip(np.searchsorted(self.x, x, side="right") - 1, 0, len(self.x) - 2)
+        i = np.minimum(np.maximum(np.searchsorted(self.x, x, side="right") - 1, 0), len(self.x) - 2)
         return x, i, x - self.x[i]
+
+    def _outside(self, x):
+        return (x < self.x[0]) | (x > self.x[-1])
 
     def __call__(self, x):
         x, i, dx = self._interval(x)
-        inside = self.y[i] + dx * (self.b[i] + dx * (self.c[i] + dx * self.d[i]))
-        # Outside the knots OpenSim extrapolates along the end slope.
-        lo = self.y[0] + (x - self.x[0]) * self.b[0]
-        hi = self.y[-1] + (x - self.x[-1]) * self.b[-1]
-        return np.where(x < self.x[0], lo, np.where(x > self.x[-1], hi, inside))
+        value = self.y[i] + dx * (self.b[i] + dx * (self.c[i] + dx * self.d[i]))
+        out = self._outside(x)
+        if out.any():  # outside the knots OpenSim extrapolates along the end slope
+            lo = self.y[0] + (x - self.x[0]) * self.b[0]
+            hi = self.y[-1] + (x - self.x[-1]) * self.b[-1]
+            value = np.where(x < self.x[0], lo, np.where(x > self.x[-1], hi, value))
+        return value
 
     def derivative(self, x):
         x, i, dx = self._interval(x)
-        inside = self.b[i] + dx * (2.0 * self.c[i] + 3.0 * dx * self.d[i])
-        return np.where(x < self.x[0], self.b[0], np.where(x > self.x[-1], self.b[-1], inside))
+        slope = self.b[i] + dx * (2.0 * self.c[i] + 3.0 * dx * self.d[i])
+        if self._outside(x).any():
+            slope = np.where(x < self.x[0], self.b[0], np.where(x > self.x[-1], self.b[-1], slope))
+        return slope
 
     is_constant = False
 

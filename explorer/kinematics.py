@@ -43,19 +43,6 @@ def xyz_body_fixed(angles: np.ndarray) -> np.ndarray:
     return r
 
 
-def homogeneous(r: np.ndarray, p: np.ndarray) -> np.ndarray:
-    t = np.zeros(r.shape[:-2] + (4, 4))
-    t[..., :3, :3] = r
-    t[..., :3, 3] = p
-    t[..., 3, 3] = 1.0
-    return t
-
-
-def rigid_inverse(t: np.ndarray) -> np.ndarray:
-    rt = np.swapaxes(t[..., :3, :3], -1, -2)
-    return homogeneous(rt, -(rt @ t[..., :3, 3:])[..., 0])
-
-
 @dataclass(frozen=True, eq=False)
 class Skeleton:
     """The joints that place a chosen set of bodies, compiled once per model."""
@@ -65,7 +52,9 @@ class Skeleton:
     bodies: tuple[str, ...]  # child body of each joint, same order
     parent_index: tuple[int, ...]  # index into bodies, -1 for ground
     coordinate_names: tuple[str, ...]  # column order of every q array
-    offsets: tuple[tuple[np.ndarray, np.ndarray], ...]  # per joint: parent offset, inverse child offset
+    # per joint: parent offset frame (R, p) in the parent body, and the inverse of the child offset frame
+    offsets: tuple[tuple[tuple[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]], ...]
+    plain_offsets: tuple[tuple[bool, bool], ...]  # per joint: parent / child offset is the identity
 
     def index(self, body: str) -> int:
         try:
@@ -103,10 +92,18 @@ def _skeleton(model: Model, bodies: tuple[str, ...] | None) -> Skeleton:
                 b = by_child[b].parent
     joints = tuple(j for j in model.joints if j.child in needed)
     names = tuple(j.child for j in joints)
-    offsets = tuple((homogeneous(xyz_body_fixed(j.parent_orientation), j.parent_offset),
-                     rigid_inverse(homogeneous(xyz_body_fixed(j.child_orientation), j.child_offset))) for j in joints)
+    def inverse(r, p):
+        return r.T, -(r.T @ p)
+
+    offsets = tuple(((xyz_body_fixed(j.parent_orientation), j.parent_offset),
+                     inverse(xyz_body_fixed(j.child_orientation), j.child_offset)) for j in joints)
     parent_index = tuple(names.index(j.parent) if j.parent != "ground" else -1 for j in joints)
-    return Skeleton(model, joints, names, parent_index, tuple(model.coordinates), offsets)
+
+    def plain(rp):
+        return bool(np.array_equal(rp[0], np.eye(3)) and not rp[1].any())
+
+    plain_offsets = tuple((plain(a), plain(b)) for a, b in offsets)
+    return Skeleton(model, joints, names, parent_index, tuple(model.coordinates), offsets, plain_offsets)
 
 
 def skeleton(model: Model, bodies: tuple[str, ...] | None = None) -> Skeleton:
@@ -118,42 +115,38 @@ def default_coordinates(sk: Skeleton, n: int) -> np.ndarray:
     return np.tile([sk.model.coordinates[c].default for c in sk.coordinate_names], (n, 1)).astype(float)
 
 
-def joint_transform(joint: Joint, q: dict[str, np.ndarray], n: int, wrt: tuple[str, ...]):
-    """X_FM (n, 4, 4) of one joint, and dX_FM/dq_k for each coordinate k of `wrt` it depends on."""
-    rots = [(a, axis_rotation(a.axis, a.function(q[a.coordinate]) if a.coordinate
-                              else np.full(n, a.function.value))) for a in joint.axes if a.name.startswith("rotation")]
-    r = np.broadcast_to(np.eye(3), (n, 3, 3))
-    for _, ri in rots:
-        r = r @ ri
-    p = np.zeros((n, 3))
-    for a in joint.axes:
-        if a.name.startswith("translation"):
-            v = a.function(q[a.coordinate]) if a.coordinate else np.full(n, a.function.value)
-            p = p + v[:, None] * a.axis
-    derivs = {}
-    for k in wrt:
-        if k not in joint.coordinates:
-            continue
-        dr = np.zeros((n, 3, 3))
-        for i, (a, _) in enumerate(rots):
-            if a.coordinate != k:
-                continue
-            left = np.broadcast_to(np.eye(3), (n, 3, 3))
-            for _, rj in rots[:i]:
-                left = left @ rj
-            right = np.broadcast_to(np.eye(3), (n, 3, 3))
-            for _, rj in rots[i:]:
-                right = right @ rj
-            dr = dr + a.function.derivative(q[k])[:, None, None] * (left @ skew(a.axis) @ right)
-        dp = np.zeros((n, 3))
-        for a in joint.axes:
-            if a.name.startswith("translation") and a.coordinate == k:
-                dp = dp + a.function.derivative(q[k])[:, None] * a.axis
-        d = np.zeros((n, 4, 4))
-        d[:, :3, :3] = dr
-        d[:, :3, 3] = dp
-        derivs[k] = d
-    return homogeneous(r, p), derivs
+@dataclass(frozen=True)
+class _Axis:
+    """A TransformAxis compiled for evaluation: q column, function, unit axis, and its skew forms."""
+
+    coordinate: str | None
+    column: int | None
+    function: object
+    axis: np.ndarray
+    k: np.ndarray  # skew(axis)
+    k2: np.ndarray  # skew(axis)^2
+
+    def value(self, q: np.ndarray) -> np.ndarray:
+        return self.function(q[:, self.column]) if self.column is not None else np.full(len(q), self.function.value)
+
+
+@lru_cache(maxsize=64)
+def _compiled_axes(sk: Skeleton, i: int) -> tuple[tuple[_Axis, ...], tuple[_Axis, ...]]:
+    def compile_axis(a):
+        col = sk.coordinate_index(a.coordinate) if a.coordinate else None
+        k = skew(a.axis)
+        return _Axis(a.coordinate, col, a.function, a.axis, k, k @ k)
+
+    axes = sk.joints[i].axes
+    return (tuple(compile_axis(a) for a in axes if a.name.startswith("rotation")),
+            tuple(compile_axis(a) for a in axes if a.name.startswith("translation")))
+
+
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a x b over the last axis (np.cross's axis handling costs more than the product here)."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
 
 
 @dataclass(frozen=True)
@@ -165,25 +158,49 @@ class Poses:
 
 
 def forward_kinematics(sk: Skeleton, q: np.ndarray, wrt: tuple[str, ...] = ()) -> Poses:
-    """Body poses for N postures q (N, C in `sk.coordinate_names` order; rad and m)."""
+    """Body poses for N postures q (N, C in `sk.coordinate_names` order; rad and m), and the twist
+    of each coordinate in `wrt`."""
     q = np.asarray(q, dtype=float)
     n = q.shape[0]
-    qd = {c: q[:, i] for i, c in enumerate(sk.coordinate_names)}
-    x = np.empty((n, len(sk.bodies), 4, 4))
+    nb = len(sk.bodies)
+    rot: list[np.ndarray] = []  # per body (N, 3, 3), kept contiguous; stacked at the end
+    pos: list[np.ndarray] = []
     w = np.zeros((n, len(wrt), 3))
     v = np.zeros((n, len(wrt), 3))
-    for i, j in enumerate(sk.joints):
-        parent_offset, child_offset_inv = sk.offsets[i]
-        p = sk.parent_index[i]
-        xf = parent_offset if p < 0 else x[:, p] @ parent_offset  # the joint's F frame in ground
-        t, derivs = joint_transform(j, qd, n, wrt)
-        x[:, i] = xf @ t @ child_offset_inv
-        for k, dt in derivs.items():
-            # dX/dq X^-1 in F, carried to ground: the spatial twist of this coordinate.
-            xf_b = np.broadcast_to(xf, (n, 4, 4))
-            twist = xf_b @ dt @ rigid_inverse(t) @ rigid_inverse(xf_b)
-            kk = wrt.index(k)
-            w[:, kk] = np.stack([twist[:, 2, 1], twist[:, 0, 2], twist[:, 1, 0]], axis=-1)
-            v[:, kk] = twist[:, :3, 3]
-    moves = np.stack([sk.moved_by(k) for k in wrt], axis=1) if wrt else np.zeros((len(sk.bodies), 0), bool)
+    for i in range(nb):
+        (off_r, off_p), (inv_r, inv_p) = sk.offsets[i]
+        plain_parent, plain_child = sk.plain_offsets[i]
+        p_idx = sk.parent_index[i]
+        if p_idx < 0:  # the joint's parent frame F in ground
+            rf, pf = np.broadcast_to(off_r, (n, 3, 3)), np.broadcast_to(off_p, (n, 3))
+        else:
+            rf = rot[p_idx] if plain_parent else rot[p_idx] @ off_r
+            pf = pos[p_idx] if plain_parent else rot[p_idx] @ off_p + pos[p_idx]
+        rotations, translations = _compiled_axes(sk, i)
+        p = pf.copy()
+        for a in translations:  # p_FM = sum_i f_i axis_i, in F: the M origin
+            p += a.value(q)[:, None] * (rf @ a.axis)
+            if a.coordinate in wrt:
+                kk = wrt.index(a.coordinate)
+                v[:, kk] += a.function.derivative(q[:, a.column])[:, None] * (rf @ a.axis)
+        # R_FM = R1 R2 R3, each about its axis after the earlier rotations (Rodrigues).
+        r = rf
+        for a in rotations:
+            angle = a.value(q)
+            if a.coordinate not in wrt and not angle.any():
+                continue  # a zero rotation (hip adduction in a sagittal posture): identity
+            s, c = np.sin(angle)[:, None, None], np.cos(angle)[:, None, None]
+            if a.coordinate in wrt:  # rotating about axis a after R_F R_1..R_(i-1): w = f' (that) axis
+                kk = wrt.index(a.coordinate)
+                w_f = a.function.derivative(q[:, a.column])[:, None] * (r @ a.axis)
+                w[:, kk] += w_f
+                v[:, kk] += cross(p, w_f)  # the axis passes through the M origin
+            r = r @ (np.eye(3) + s * a.k + (1.0 - c) * a.k2)
+        rot.append(np.ascontiguousarray(np.broadcast_to(r if plain_child else r @ inv_r, (n, 3, 3))))
+        pos.append(p if plain_child else r @ inv_p + p)
+    x = np.zeros((n, nb, 4, 4))
+    x[..., :3, :3] = np.stack(rot, axis=1)
+    x[..., :3, 3] = np.stack(pos, axis=1)
+    x[..., 3, 3] = 1.0
+    moves = np.stack([sk.moved_by(k) for k in wrt], axis=1) if wrt else np.zeros((nb, 0), bool)
     return Poses(x, w, v, moves)

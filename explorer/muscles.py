@@ -13,7 +13,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from .kinematics import Poses, Skeleton
+from .kinematics import Poses, Skeleton, cross
 from .model import Muscle
 
 # The coordinates of the paper's moment arms, in the order of every (..., 4) moment-arm array.
@@ -133,7 +133,7 @@ def muscle_geometry(sk: Skeleton, ps: PathSet, poses: Poses, q: np.ndarray, wrt:
     k_count = len(wrt)
     arms_per_point = np.zeros((n, len(ps.body), k_count))
     if k_count:
-        moment = np.cross(pts, force)  # (N, P, 3) about the ground origin
+        moment = cross(pts, force)  # (N, P, 3) about the ground origin
         arms_per_point = np.einsum("npi,nki->npk", moment, poses.angular) + np.einsum("npi,nki->npk", force, poses.linear)
         arms_per_point *= poses.moves[body]
         for (slot, c), d in dlocal.items():
@@ -145,3 +145,59 @@ def muscle_geometry(sk: Skeleton, ps: PathSet, poses: Poses, q: np.ndarray, wrt:
             arms_per_point[:, :, wrt.index(name)] += users * np.einsum("npi,ni->np", force, dp)
     moment_arms = np.add.reduceat(arms_per_point, ps.start, axis=1)
     return MuscleGeometry(pts, active, lengths, moment_arms)
+
+
+def spanned_coordinates(sk: Skeleton, muscle: Muscle) -> tuple[int, ...]:
+    """Columns of the coordinates that can change this muscle's path: those of the joints between
+    its bodies (below their common ancestor) and those its conditional and moving points follow."""
+    def chain(b):  # joint indices from body b up to ground
+        out, i = [], sk.index(b)
+        while i >= 0:
+            out.append(i)
+            i = sk.parent_index[i]
+        return out
+
+    chains = [chain(p.body) for p in muscle.points]
+    common = set.intersection(*(set(c) for c in chains))
+    joints = {j for c in chains for j in c if j not in common}
+    cols = {sk.coordinate_index(c) for j in joints for c in sk.joints[j].coordinates}
+    for p in muscle.points:
+        if p.condition:
+            cols.add(sk.coordinate_index(p.condition[0]))
+        for c, _ in p.moving or ():
+            if c:
+                cols.add(sk.coordinate_index(c))
+    return tuple(sorted(cols))
+
+
+def _distinct_rows(a: np.ndarray):
+    """Indices of the first of each distinct row of `a` (N, c), and each row's group: exact, via
+    per-column integer codes combined in mixed radix (np.unique(axis=0) is several times slower)."""
+    key = np.zeros(len(a), dtype=np.int64)
+    for col in a.T:
+        values, code = np.unique(col, return_inverse=True)
+        key = key * len(values) + code.reshape(-1)
+    _, first, inverse = np.unique(key, return_index=True, return_inverse=True)
+    return first, inverse.reshape(-1)
+
+
+def lengths_and_moment_arms(sk: Skeleton, ps: PathSet, q: np.ndarray, wrt: tuple[str, ...]):
+    """(N, M) lengths and (N, M, K) moment arms, computed once per distinct value of the
+    coordinates each muscle spans: over a posture grid most muscles cross one or two joints, so
+    this visits hundreds of poses instead of thousands. Same numbers as `muscle_geometry`."""
+    from .kinematics import forward_kinematics
+
+    n, m = q.shape[0], len(ps.muscles)
+    lengths = np.empty((n, m))
+    arms = np.empty((n, m, len(wrt)))
+    groups: dict[tuple[int, ...], list[int]] = {}
+    for i, mus in enumerate(ps.muscles):
+        groups.setdefault(spanned_coordinates(sk, mus), []).append(i)
+    for cols, members in groups.items():
+        first, inverse = _distinct_rows(q[:, list(cols)])
+        qu = q[first]
+        sub = path_set(sk, [ps.muscles[i].name for i in members])
+        g = muscle_geometry(sk, sub, forward_kinematics(sk, qu, wrt), qu, wrt)
+        lengths[:, members] = g.lengths[inverse]
+        arms[:, members] = g.moment_arms[inverse]
+    return lengths, arms

@@ -28,7 +28,26 @@ def generalized_forces(moment_arms: np.ndarray, welded_foot: bool = False) -> np
 
 def joint_potentials(mass_matrix: np.ndarray, generalized_forces: np.ndarray) -> np.ndarray:
     """Eq. 4: M^-1 R, (N, n, M) angular acceleration per newton (rad s^-2 N^-1)."""
-    return np.linalg.solve(mass_matrix, generalized_forces)
+    return solve_spd(mass_matrix, generalized_forces)
+
+
+def solve_spd(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Batched solve of a x = b for small symmetric positive-definite a (N, n, n), b (N, n, m):
+    Gaussian elimination vectorised over N (no pivoting needed for SPD). LAPACK's batched solve
+    pays a per-matrix call that dominates for 4 x 4 systems over thousands of postures."""
+    n = a.shape[-1]
+    aug = np.ascontiguousarray(np.concatenate([a, b], axis=-1).transpose(1, 2, 0))  # (n, n+m, N)
+    for k in range(n):
+        pivot = aug[k, k].copy()
+        if np.any(~(pivot > 0)):
+            raise np.linalg.LinAlgError("mass matrix is not positive definite")
+        aug[k] /= pivot
+        for i in range(k + 1, n):
+            aug[i] -= aug[i, k] * aug[k]
+    for k in range(n - 1, 0, -1):  # back substitution
+        for i in range(k):
+            aug[i] -= aug[i, k] * aug[k]
+    return aug[:, n:].transpose(2, 0, 1)
 
 
 def task_potentials(com_jacobian: np.ndarray, joint_potentials: np.ndarray) -> np.ndarray:

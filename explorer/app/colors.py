@@ -1,0 +1,54 @@
+"""Symmetric diverging colour maps and the quantities the GUI can colour muscles by."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from matplotlib import colormaps
+
+CMAP_NAME = "RdBu_r"
+_LUT = (colormaps[CMAP_NAME](np.linspace(0.0, 1.0, 256))[:, :3] * 255).astype(np.uint8)
+
+
+@dataclass(frozen=True)
+class Quantity:
+    key: str
+    label: str  # what it is
+    unit: str  # what the displayed numbers are in (after `scale`)
+    scale: float  # core units (m s^-2 N^-1 or m) -> displayed units
+
+    def of(self, res) -> np.ndarray:
+        """(N, M) this quantity in core units."""
+        if self.key == "support":
+            return res.support
+        if self.key == "progression":
+            return res.progression
+        return res.moment_arms[..., MOMENT_AXES.index(self.key.split("_")[-1])]
+
+
+MOMENT_AXES = ("hip", "knee", "ankle", "lumbar")
+POTENTIAL_UNIT = "10\u207b\u00b3 m s\u207b\u00b2 N\u207b\u00b9"
+QUANTITIES = {
+    q.label: q
+    for q in (
+        Quantity("support", "Support potential", POTENTIAL_UNIT, 1e3),
+        Quantity("progression", "Progression potential", POTENTIAL_UNIT, 1e3),
+        *(Quantity(f"moment_arm_{a}", f"Moment arm about {a}", "cm", 1e2) for a in MOMENT_AXES),
+    )
+}
+
+
+def symmetric_limit(values: np.ndarray) -> float:
+    """Half-width of a symmetric colour scale covering the finite values (never 0)."""
+    v = np.abs(np.asarray(values, dtype=float))
+    v = v[np.isfinite(v)]
+    lim = float(v.max()) if v.size else 0.0
+    return lim if lim > 0 else 1.0
+
+
+def to_rgb(values: np.ndarray, limit: float) -> np.ndarray:
+    """(...,) values -> (..., 3) uint8 on the diverging map over [-limit, limit]."""
+    t = np.clip((np.asarray(values, dtype=float) / limit + 1.0) * 0.5, 0.0, 1.0)
+    idx = np.nan_to_num(t * 255, nan=127.5).round().astype(int)
+    return _LUT[idx]

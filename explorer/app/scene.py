@@ -1,0 +1,147 @@
+"""The 3D view of one client: bones, the 4-link model over them, COMs, floor and muscles."""
+
+from __future__ import annotations
+
+import numpy as np
+import viser
+import viser.transforms as tf
+
+from explorer.meshes import body_meshes
+
+from .colors import to_rgb
+
+BONE_COLOR = (226, 214, 190)
+LINK_COLOR = (40, 40, 40)
+JOINT_COLOR = (250, 250, 250)
+COM_COLOR = (20, 160, 60)
+BODY_COM_COLOR = (230, 150, 0)
+PLANE_Z = 0.2  # the 4-link model is drawn in this sagittal plane, in front of the right leg (camera at +Z)
+CAMERA_DISTANCE = 3.2
+CAMERA_FOV = np.radians(40.0)
+
+
+def merged_body_meshes(model, body):
+    """All meshes of one body as one (vertices, faces) pair, body frame; None if it has none."""
+    ms = body_meshes(model, body)
+    if not ms:
+        return None
+    verts, faces, off = [], [], 0
+    for m in ms:
+        verts.append(m.vertices)
+        faces.append(m.faces + off)
+        off += len(m.vertices)
+    return np.concatenate(verts).astype(np.float32), np.concatenate(faces).astype(np.uint32)
+
+
+def framing(res):
+    """(look_at, position) of a camera on +Z looking at the body's sagittal plane."""
+    pts = np.concatenate([res.planar.joints[0], res.planar.link_com[0], [res.planar.toe[0], res.planar.heel[0]]])
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    c = (lo + hi) / 2
+    c[1] = max(c[1], 0.55)
+    look = np.array([c[0], c[1], 0.08])
+    return look, look + np.array([0.0, 0.0, CAMERA_DISTANCE])
+
+
+class Scene:
+    def __init__(self, client: viser.ClientHandle, model, mesh_cache: dict, bodies):
+        self.client = client
+        s = client.scene
+        s.set_up_direction("+y")
+        self.thick = 1.0
+        self.bones = {}
+        for b in bodies:
+            if b not in mesh_cache:
+                mesh_cache[b] = merged_body_meshes(model, b)
+            m = mesh_cache[b]
+            if m is None:
+                continue
+            self.bones[b] = s.add_mesh_simple(f"/bones/{b}", m[0], m[1], color=BONE_COLOR, opacity=0.55,
+                                              flat_shading=False, side="double", cast_shadow=False,
+                                              receive_shadow=False)
+        z = np.zeros((1, 2, 3))
+        self.floor = s.add_line_segments("/floor", np.array([[[-1.2, 0, PLANE_Z], [0.6, 0, PLANE_Z]]]),
+                                         (90, 90, 90), thickness=0.012)
+        self.links = s.add_line_segments("/model/links", np.repeat(z, 4, 0), LINK_COLOR, thickness=0.022)
+        self.joints = [s.add_icosphere(f"/model/joint{j}", radius=0.022, color=JOINT_COLOR, subdivisions=2)
+                       for j in range(4)]
+        self.coms = [s.add_icosphere(f"/model/com{j}", radius=0.018, color=COM_COLOR, subdivisions=2)
+                     for j in range(4)]
+        self.body_com = s.add_icosphere("/model/body_com", radius=0.032, color=BODY_COM_COLOR, subdivisions=3)
+        self.muscles = s.add_line_segments("/muscles/all", np.zeros((1, 2, 3)), (128, 128, 128), thickness=0.008)
+        self.highlight = s.add_line_segments("/muscles/selected", np.zeros((1, 2, 3)), (0, 0, 0), thickness=0.02)
+        self.arrow = s.add_line_segments("/model/arrow", np.zeros((3, 2, 3)), (120, 0, 160), thickness=0.012)
+        self.label = s.add_label("/muscles/label", "", position=(0, 0, 0))
+
+    def set_bones_visible(self, on: bool):
+        for h in self.bones.values():
+            h.visible = on
+
+    def set_presentation(self, on: bool):
+        self.thick = 1.8 if on else 1.0
+        self.links.thickness = 0.022 * self.thick
+        self.muscles.thickness = 0.008 * self.thick
+        self.highlight.thickness = 0.02 * self.thick
+        self.floor.thickness = 0.012 * self.thick
+
+    def update(self, res, values: np.ndarray, limit: float, selected: str, arrow_on: bool):
+        """Place everything at posture 0 of `res`; colour muscles by `values` (M,) on [-limit, limit]."""
+        pm = res.planar
+        with self.client.atomic():
+            for bi, b in enumerate(res.bodies):
+                h = self.bones.get(b)
+                if h is None:
+                    continue
+                x = res.body_transforms[0, bi]
+                h.wxyz = tf.SO3.from_matrix(x[:3, :3]).wxyz
+                h.position = x[:3, 3]
+            j = pm.joints[0]
+            chain = np.concatenate([j, pm.link_com[0, 3:4]])  # pivot, A, K, H, HAT COM
+            p3 = np.concatenate([chain, np.full((5, 1), PLANE_Z)], axis=1)
+            self.links.points = np.stack([p3[:-1], p3[1:]], axis=1)
+            for k in range(4):
+                self.joints[k].position = p3[k]
+                self.coms[k].position = (*pm.link_com[0, k], PLANE_Z + 0.01)
+            com = np.array([*res.com[0], PLANE_Z + 0.02])
+            self.body_com.position = com
+            segs, cols, sel = [], [], None
+            rgb = to_rgb(values, limit)
+            for m, name in enumerate(res.muscles):
+                p = res.muscle_path(0, name)
+                if len(p) < 2:
+                    continue
+                sg = np.stack([p[:-1], p[1:]], axis=1)
+                segs.append(sg)
+                cols.append(np.repeat(rgb[m][None], len(sg), 0))
+                if name == selected:
+                    sel = (sg, rgb[m], p)
+            self.muscles.points = np.concatenate(segs).astype(np.float32)
+            c = np.concatenate(cols)
+            self.muscles.colors = np.stack([c, c], axis=1)
+            if sel is not None:
+                self.highlight.points = sel[0].astype(np.float32)
+                self.highlight.colors = np.asarray(sel[1])
+                self.highlight.visible = True
+                mid = sel[2][len(sel[2]) // 2]
+                self.label.position = (mid[0] + 0.03, mid[1], mid[2] + 0.05)
+                self.label.text = selected
+            else:
+                self.highlight.visible = False
+                self.label.text = ""
+            if arrow_on and selected in res.muscles:
+                m = res.muscles.index(selected)
+                v = np.array([res.progression[0, m], res.support[0, m]])
+                n = np.linalg.norm(v)
+                if n > 0:
+                    d = v / n * min(0.4, 0.4 * n / max(limit, 1e-12))
+                    tip = com[:2] + d
+                    u = d / (np.linalg.norm(d) + 1e-12)
+                    w = np.array([-u[1], u[0]])
+                    hs = 0.04
+                    pts = [(com[:2], tip), (tip, tip - hs * u + hs * 0.5 * w), (tip, tip - hs * u - hs * 0.5 * w)]
+                    self.arrow.points = np.array([[[*a, com[2]], [*b, com[2]]] for a, b in pts])
+                    self.arrow.visible = True
+                else:
+                    self.arrow.visible = False
+            else:
+                self.arrow.visible = False
