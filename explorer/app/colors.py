@@ -39,11 +39,12 @@ QUANTITIES = {
 }
 
 
-def symmetric_limit(values: np.ndarray) -> float:
-    """Half-width of a symmetric colour scale covering the finite values (never 0)."""
+def symmetric_limit(values: np.ndarray, percentile: float = 98.0) -> float:
+    """Half-width of a symmetric colour scale: a high percentile of the finite |values| (never 0), so a few
+    extreme postures do not wash out every other colour."""
     v = np.abs(np.asarray(values, dtype=float))
-    v = v[np.isfinite(v)]
-    lim = float(v.max()) if v.size else 0.0
+    v = v[np.isfinite(v) & (v > 0)]
+    lim = float(np.percentile(v, percentile)) if v.size else 0.0
     return lim if lim > 0 else 1.0
 
 

@@ -16,7 +16,7 @@ JOINT_COLOR = (250, 250, 250)
 COM_COLOR = (20, 160, 60)
 BODY_COM_COLOR = (230, 150, 0)
 PLANE_Z = 0.2  # the 4-link model is drawn in this sagittal plane, in front of the right leg (camera at +Z)
-CAMERA_DISTANCE = 3.2
+CAMERA_DISTANCE = 2.4
 CAMERA_FOV = np.radians(40.0)
 
 
@@ -39,7 +39,8 @@ def framing(res):
     lo, hi = pts.min(axis=0), pts.max(axis=0)
     c = (lo + hi) / 2
     c[1] = max(c[1], 0.55)
-    look = np.array([c[0], c[1], 0.08])
+    # shift the target right so the body sits in the part of the canvas the GUI panel does not cover
+    look = np.array([c[0] + 0.25, c[1], 0.08])
     return look, look + np.array([0.0, 0.0, CAMERA_DISTANCE])
 
 
@@ -68,7 +69,7 @@ class Scene:
         self.coms = [s.add_icosphere(f"/model/com{j}", radius=0.018, color=COM_COLOR, subdivisions=2)
                      for j in range(4)]
         self.body_com = s.add_icosphere("/model/body_com", radius=0.032, color=BODY_COM_COLOR, subdivisions=3)
-        self.muscles = s.add_line_segments("/muscles/all", np.zeros((1, 2, 3)), (128, 128, 128), thickness=0.008)
+        self.muscles = s.add_line_segments("/muscles/all", np.zeros((1, 2, 3)), (128, 128, 128), thickness=0.012)
         self.highlight = s.add_line_segments("/muscles/selected", np.zeros((1, 2, 3)), (0, 0, 0), thickness=0.02)
         self.arrow = s.add_line_segments("/model/arrow", np.zeros((3, 2, 3)), (120, 0, 160), thickness=0.012)
         self.label = s.add_label("/muscles/label", "", position=(0, 0, 0))
@@ -80,7 +81,7 @@ class Scene:
     def set_presentation(self, on: bool):
         self.thick = 1.8 if on else 1.0
         self.links.thickness = 0.022 * self.thick
-        self.muscles.thickness = 0.008 * self.thick
+        self.muscles.thickness = 0.012 * self.thick
         self.highlight.thickness = 0.02 * self.thick
         self.floor.thickness = 0.012 * self.thick
 

@@ -1,0 +1,75 @@
+"""The viser server: one Session per browser tab, a shared read-only model/grid cache."""
+
+from __future__ import annotations
+
+import logging
+import socket
+import threading
+from pathlib import Path
+
+import viser
+
+import explorer
+
+from .cache import Cache
+from .session import Session
+
+log = logging.getLogger("explorer.app")
+
+
+class PortInUse(RuntimeError):
+    pass
+
+
+def _check_port(host: str, port: int):
+    with socket.socket(socket.AF_INET6 if ":" in host else socket.AF_INET, socket.SOCK_STREAM) as s:
+        try:
+            s.bind((host, port))
+        except OSError as e:
+            raise PortInUse(f"port {port} on {host} is already in use ({e.strerror})") from None
+
+
+class App:
+    def __init__(self, model, host="127.0.0.1", port=8080, exports_dir="exports", prewarm=True):
+        self.model = model
+        self.cache = Cache(model)
+        self.exports_dir = Path(exports_dir)
+        self.sessions: dict[int, Session] = {}
+        self.timing: list[float] = []
+        _check_port(host, port)
+        self.server = viser.ViserServer(host=host, port=port, label="STS explorer", verbose=False)
+        if self.server.get_port() != port:
+            got = self.server.get_port()
+            self.server.stop()
+            raise PortInUse(f"port {port} on {host} is already in use (viser would have moved to {got})")
+        self.server.scene.set_up_direction("+y")
+        self.server.initial_camera.position = (-0.2, 0.6, 3.3)
+        self.server.initial_camera.look_at = (-0.2, 0.6, 0.08)
+        self.server.initial_camera.up = (0.0, 1.0, 0.0)
+        self.server.initial_camera.fov = 0.7
+        self.server.on_client_connect(self._connect)
+        self.server.on_client_disconnect(self._disconnect)
+        if prewarm:
+            threading.Thread(target=self.cache.grid, args=(explorer.Options(),), daemon=True).start()
+
+    @property
+    def url(self):
+        host = self.server.get_host()
+        return f"http://{'127.0.0.1' if host in ('0.0.0.0', '') else host}:{self.server.get_port()}/"
+
+    def _connect(self, client: viser.ClientHandle):
+        try:
+            self.sessions[client.client_id] = Session(client, self.cache, self.exports_dir, self.timing)
+            log.info("client %d connected (%d open)", client.client_id, len(self.sessions))
+        except Exception as e:  # noqa: BLE001
+            log.exception("client %d: setup failed", client.client_id)
+            try:
+                client.add_notification("Setup failed", str(e).splitlines()[0], color="red")
+            except Exception:  # noqa: BLE001
+                pass
+
+    def _disconnect(self, client: viser.ClientHandle):
+        s = self.sessions.pop(client.client_id, None)
+        if s is not None:
+            s.close()
+        log.info("client %d disconnected (%d open)", client.client_id, len(self.sessions))

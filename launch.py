@@ -1,0 +1,52 @@
+#!/usr/bin/env python
+"""Start the sit-to-stand posture explorer in the browser.
+
+    python launch.py [--host 127.0.0.1] [--port 8080] [--model PATH|NAME] [--exports DIR]
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+import time
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description="Interactive posture explorer (Induced Acceleration Analysis, sit-to-stand).")
+    ap.add_argument("--host", default="127.0.0.1", help="interface to bind (default 127.0.0.1, loopback only)")
+    ap.add_argument("--port", type=int, default=8080, help="port (default 8080); exits if it is taken")
+    ap.add_argument("--model", default=None, help="bundled model name (gait2354, gait2392) or an .osim path")
+    ap.add_argument("--exports", default="exports", help="folder for exported files (default ./exports)")
+    ap.add_argument("--log-level", default="INFO")
+    a = ap.parse_args(argv)
+    logging.basicConfig(level=getattr(logging, a.log_level.upper(), logging.INFO),
+                        format="%(asctime)s %(levelname)s %(name)s: %(message)s")
+    for noisy in ("websockets", "asyncio", "matplotlib", "PIL"):
+        logging.getLogger(noisy).setLevel(logging.WARNING)
+
+    import explorer
+    from explorer.app.server import App, PortInUse
+
+    try:
+        model = explorer.load_model(a.model) if a.model else explorer.load_model()
+        explorer.evaluate(model, [[0.0, 90.0, -90.0, 0.0]])  # fail now, not in the browser
+    except (explorer.ModelError, explorer.InputError, OSError) as e:
+        print(f"error: --model {a.model}: {str(e).splitlines()[0] if str(e) else type(e).__name__}", file=sys.stderr)
+        return 2
+    try:
+        app = App(model, host=a.host, port=a.port, exports_dir=a.exports)
+    except PortInUse as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 1
+    print(f"Explorer ({model.name}) serving at {app.url}", flush=True)
+    try:
+        while True:
+            time.sleep(3600)
+    except KeyboardInterrupt:
+        app.server.stop()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
