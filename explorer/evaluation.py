@@ -135,7 +135,8 @@ def evaluate(model: Model, postures, pivot: str = "B", bilateral: bool = False, 
             q[:, sk.coordinate_index(c)] += pm.shift[:, k]
     jp = potentials.joint_potentials(mm, r)
     rad = np.radians(angles)
-    out = (rad < ranges[:, 0] - 1e-9) | (rad > ranges[:, 1] + 1e-9)
+    # 1e-6 rad of slack: the files store 120 deg as 2.0943951, a hair under the exact value.
+    out = (rad < ranges[:, 0] - 1e-6) | (rad > ranges[:, 1] + 1e-6)
     return Result(
         options=opts, postures=p, opensim_angles=angles, coordinates=q, coordinate_names=sk.coordinate_names,
         valid=posture.satisfies_constraint(angles), out_of_range=out, muscles=list(ps.names),

@@ -79,7 +79,7 @@ class PathPoint:
     location: np.ndarray  # (3,) m, body frame (for a moving point: value at the default pose)
     # ConditionalPathPoint: active while coordinate is within [lo, hi] (rad)
     condition: tuple[str, float, float] | None = None
-    # MovingPathPoint: x, y, z each (coordinate, function) or None for the fixed location value
+    # MovingPathPoint: ((coordinate, function) for x, y, z)
     moving: tuple | None = None
 
 
@@ -352,19 +352,14 @@ class _Reader:
             return PathPoint(p.get("name"), body, self.floats(p, "location", where, 3),
                              condition=(coordinate("socket_coordinate"), float(rng[0]), float(rng[1])))
         moving = []
-        for axis in "xyz":
+        for axis in "xyz":  # OpenSim requires all three sockets, even for a constant axis
             loc = p.find(f"{axis}_location")
-            sock = p.find(f"socket_{axis}_coordinate")
             if loc is None:
                 raise self.fail(f"{where}: missing <{axis}_location>")
-            f = self.function(loc, f"{where} <{axis}_location>")
-            if sock is None or not (sock.text or "").strip():
-                if not isinstance(f, fn.Constant):
-                    raise self.fail(f"{where}: <{axis}_location> has a function but no coordinate")
-                moving.append((None, f))
-            else:
-                moving.append((coordinate(f"socket_{axis}_coordinate"), f))
-        location = np.array([f(np.array(coordinates[c].default if c else 0.0)) for c, f in moving], dtype=float)
+            moving.append((coordinate(f"socket_{axis}_coordinate"), self.function(loc, f"{where} <{axis}_location>")))
+        if len({c for c, _ in moving}) != 1:  # as OpenSim's MovingPathPoint demands
+            raise self.fail(f"{where}: x, y and z must follow the same coordinate")
+        location = np.array([f(np.array(coordinates[c].default)) for c, f in moving], dtype=float)
         return PathPoint(p.get("name"), body, location, moving=tuple(moving))
 
 

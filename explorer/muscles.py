@@ -30,7 +30,7 @@ class PathSet:
     start: np.ndarray  # (M,) first point of each muscle
     last: np.ndarray  # (P,) True at each muscle's last point
     conditional: tuple[tuple[int, int, float, float], ...]  # (point, coordinate column, lo, hi)
-    moving: tuple[tuple[int, tuple], ...]  # (point, ((coordinate column | None, function) x 3))
+    moving: tuple[tuple[int, tuple], ...]  # (point, ((coordinate column, function, lo, hi) x 3))
 
     @property
     def names(self) -> list[str]:
@@ -52,7 +52,7 @@ def _path_set(sk: Skeleton, names: tuple[str, ...]) -> PathSet:
                 c, lo, hi = p.condition
                 cond.append((slot, sk.coordinate_index(c), lo, hi))
             if p.moving:
-                moving.append((slot, tuple((sk.coordinate_index(c) if c else None, f) for c, f in p.moving)))
+                moving.append((slot, tuple((sk.coordinate_index(c), f) + sk.model.coordinates[c].range for c, f in p.moving)))
     return PathSet(muscles, np.array(body), np.array(local, float), np.array(start), np.array(last),
                    tuple(cond), tuple(moving))
 
@@ -76,17 +76,24 @@ def local_points(ps: PathSet, q: np.ndarray):
     local = np.broadcast_to(ps.local, (n,) + ps.local.shape).copy()
     dlocal = {}
     for slot, axes in ps.moving:
-        for a, (c, f) in enumerate(axes):
-            local[:, slot, a] = f(q[:, c]) if c is not None else f.value
-            if c is not None:
+        for a, (c, f, lo, hi) in enumerate(axes):
+            # As OpenSim 4.6 does: the location follows the coordinate clamped to its range, but the
+            # velocity (hence the moment arm) the unclamped value. Past the range the two disagree
+            # (r != -dl/dq for this point); such postures are flagged out of range.
+            local[:, slot, a] = f(np.clip(q[:, c], lo, hi))
+            if not f.is_constant:
                 dlocal.setdefault((slot, c), np.zeros((n, 3)))[:, a] = f.derivative(q[:, c])
     return local, dlocal
+
+
+# OpenSim's ConditionalPathPoint::isActive widens the range by this much (rad) on both sides.
+CONDITIONAL_TOLERANCE = 1e-5
 
 
 def active_points(ps: PathSet, q: np.ndarray) -> np.ndarray:
     active = np.ones((q.shape[0], len(ps.body)), bool)
     for slot, c, lo, hi in ps.conditional:
-        active[:, slot] = (q[:, c] >= lo) & (q[:, c] <= hi)
+        active[:, slot] = (q[:, c] >= lo - CONDITIONAL_TOLERANCE) & (q[:, c] <= hi + CONDITIONAL_TOLERANCE)
     return active
 
 
@@ -164,8 +171,8 @@ def spanned_coordinates(sk: Skeleton, muscle: Muscle) -> tuple[int, ...]:
     for p in muscle.points:
         if p.condition:
             cols.add(sk.coordinate_index(p.condition[0]))
-        for c, _ in p.moving or ():
-            if c:
+        for c, f in p.moving or ():
+            if not f.is_constant:
                 cols.add(sk.coordinate_index(c))
     return tuple(sorted(cols))
 

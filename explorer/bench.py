@@ -1,0 +1,106 @@
+"""`python -m explorer bench`: the speed figures, ours and OpenSim's, side by side.
+
+Pinned to one core. Medians of repeated runs. OpenSim (where it imports) computes the same moment
+arms (every right-side muscle about hip, knee, ankle, lumbar) posture by posture on a sample of
+the grid; its full-grid time is that per-posture median times 9,025, and is printed as such.
+"""
+
+from __future__ import annotations
+
+import os
+import statistics
+import time
+import tracemalloc
+
+import numpy as np
+
+from .evaluation import evaluate
+from .grid import momentum_transfer_grid
+from .model import BUNDLED, load_model
+from .muscles import MOMENT_ARM_COORDINATES
+from .posture import INITIAL_POSTURE
+
+
+def _median_ms(fn, repeats: int) -> float:
+    times = []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t)
+    return 1e3 * statistics.median(times)
+
+
+def _opensim_model_path(model) -> str | None:
+    from pathlib import Path
+
+    src = Path(model.source)
+    if src.suffix == ".osim":
+        return str(src)
+    shared = Path(__file__).resolve().parent.parent.parent / "shared" / "models"
+    for key, stem in BUNDLED.items():
+        if src.stem == key and (shared / f"{stem}.osim").exists():
+            return str(shared / f"{stem}.osim")
+    return None
+
+
+def opensim_moment_arms_ms(path: str, res, postures: np.ndarray) -> float:
+    """Median ms per posture for OpenSim: set the coordinates, realise, every moment arm."""
+    import opensim as osim
+
+    osim.Logger.setLevelString("error")
+    m = osim.Model(path)
+    state = m.initSystem()
+    coords = m.getCoordinateSet()
+    names = res.coordinate_names
+    muscles = [m.getMuscles().get(n) for n in res.muscles]
+    arm_coords = [coords.get(c) for c in MOMENT_ARM_COORDINATES]
+    times = []
+    for row in postures:
+        t = time.perf_counter()
+        for name, value in zip(names, row):
+            coords.get(name).setValue(state, float(value), False)
+        m.realizePosition(state)
+        for mus in muscles:
+            for c in arm_coords:
+                mus.computeMomentArm(state, c)
+        times.append(time.perf_counter() - t)
+    return 1e3 * statistics.median(times)
+
+
+def run(args) -> None:
+    try:
+        os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})
+        pinned = "pinned to one core"
+    except (AttributeError, OSError):
+        pinned = "not pinned (no sched_setaffinity)"
+    model = load_model(args.model)
+    grid = momentum_transfer_grid()
+    one = [INITIAL_POSTURE]
+    evaluate(model, one)
+    evaluate(model, grid, paths=False)
+    single = _median_ms(lambda: evaluate(model, one), args.repeats)
+    grid_ms = _median_ms(lambda: evaluate(model, grid, paths=False), 7)
+    tracemalloc.start()
+    res = evaluate(model, grid, paths=False)
+    _, peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    print(f"explorer bench: model {model.name}, {len(res.muscles)} right-side muscles, {pinned}")
+    print(f"  one posture, everything recomputed (moment arms, M, potentials): {single:8.3f} ms  (target <= 1 ms)")
+    print(f"  full grid, {len(grid)} postures:                                  {grid_ms:8.1f} ms  (target <= 100 ms)")
+    print(f"  peak memory for the grid (tracemalloc):                          {peak / 2**20:8.1f} MiB")
+    try:
+        import opensim  # noqa: F401
+    except ImportError:
+        print("  OpenSim: not installed (pip install opensim) - no side-by-side figure")
+        return
+    path = _opensim_model_path(model)
+    if path is None:
+        print("  OpenSim: the model's .osim file was not found - no side-by-side figure")
+        return
+    rng = np.random.default_rng(0)
+    sample = rng.choice(len(grid), size=min(args.opensim_postures, len(grid)), replace=False)
+    per_posture = opensim_moment_arms_ms(path, res, res.coordinates[sample])
+    full = per_posture * len(grid)
+    print(f"  OpenSim 4.6, same moment arms, per posture (median of {len(sample)}):   {per_posture:8.3f} ms")
+    print(f"  OpenSim, full grid (per-posture median x {len(grid)}):             {full / 1e3:8.1f} s")
+    print(f"  ratio, full grid (OpenSim moment arms only / explorer everything): {full / grid_ms:8.0f} x  (target >= 500 x)")

@@ -1,0 +1,193 @@
+"""Command line: `python -m explorer evaluate | grid | bench`.
+
+Bad input (a missing or malformed file, an unknown model, a NaN or non-numeric angle) ends with a
+one-line error on stderr and exit status 2, never a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from .errors import InputError, ModelError
+from .evaluation import Options, Result, evaluate
+from .model import load_model
+from .muscles import MOMENT_ARM_COORDINATES
+from .posture import OPENSIM_COLUMNS, POSTURE_COLUMNS
+
+EXIT_BAD_INPUT = 2
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # argparse's own errors: one line, status 2
+        raise InputError(message)
+
+
+def _angle(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number (degrees)") from None
+    if not math.isfinite(v):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a finite angle (degrees)")
+    return v
+
+
+def _add_model_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--model", default=None, help="gait2354 (default), gait2392, or a path to an .osim file")
+    p.add_argument("--pivot", choices=["B", "C", "T"], default="B", help="joint 0 at B (default), heel C or toe T")
+    p.add_argument("--bilateral", action="store_true", help="both legs move together (leg masses doubled)")
+    p.add_argument("--welded-foot", action="store_true", help="no joint 0: a 3-DOF chain on a fixed foot")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = _Parser(prog="python -m explorer", description="Muscle potentials of the 4-link sit-to-stand model.")
+    sub = ap.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    ev = sub.add_parser("evaluate", help="potentials at one or many postures")
+    for name in ("theta1", "theta2", "theta3"):
+        ev.add_argument(f"--{name}", type=_angle, metavar="DEG")
+    ev.add_argument("--theta0", type=_angle, default=0.0, metavar="DEG", help="foot angle (default 0, foot flat)")
+    ev.add_argument("--pelvis-tilt", type=_angle, metavar="DEG", help="pelvic tilt, positive = posterior")
+    ev.add_argument("--postures", type=Path, metavar="FILE.json", help="a JSON list of [theta1, theta2, theta3, pelvic_tilt]")
+    ev.add_argument("--json", action="store_true", help="print JSON instead of a table")
+    _add_model_options(ev)
+
+    gr = sub.add_parser("grid", help="the 9,025-posture momentum-transfer grid to CSV or Parquet")
+    gr.add_argument("--out", type=Path, required=True, metavar="FILE.csv|FILE.parquet")
+    _add_model_options(gr)
+
+    be = sub.add_parser("bench", help="time one posture, the whole grid, and OpenSim doing the same")
+    be.add_argument("--repeats", type=int, default=200, help="single-posture repetitions (median reported)")
+    be.add_argument("--opensim-postures", type=int, default=300, help="grid postures OpenSim is timed on")
+    be.add_argument("--model", default=None)
+    return ap
+
+
+def _read_postures(path: Path) -> np.ndarray:
+    try:
+        data = json.loads(path.read_text())
+    except FileNotFoundError:
+        raise InputError(f"{path}: no such file") from None
+    except (json.JSONDecodeError, UnicodeDecodeError) as e:
+        raise InputError(f"{path}: not valid JSON ({e})") from None
+    if not isinstance(data, list) or not data:
+        raise InputError(f"{path}: expected a non-empty list of [theta1, theta2, theta3, pelvic_tilt]")
+    for i, row in enumerate(data):
+        if not isinstance(row, list) or len(row) not in (4, 5):
+            raise InputError(f"{path}: entry {i} is {json.dumps(row)[:60]}, expected [theta1, theta2, theta3, pelvic_tilt]")
+        for v in row:
+            if isinstance(v, bool) or not isinstance(v, (int, float)):
+                raise InputError(f"{path}: entry {i} has a non-numeric value {json.dumps(v)[:40]}")
+    from .posture import as_postures
+
+    return as_postures(data, where=str(path))
+
+
+def _rows(res: Result) -> list[dict]:
+    rows = []
+    for i in range(len(res.postures)):
+        rows.append({
+            "posture": dict(zip(POSTURE_COLUMNS, res.postures[i].tolist())),
+            "opensim_angles": dict(zip(OPENSIM_COLUMNS, res.opensim_angles[i].tolist())),
+            "valid": bool(res.valid[i]),
+            "out_of_range": [c for c, o in zip(OPENSIM_COLUMNS, res.out_of_range[i]) if o],
+            "lengths": dict(zip(res.muscles, res.lengths[i].tolist())),
+            "moment_arms": {m: dict(zip(MOMENT_ARM_COORDINATES, res.moment_arms[i, j].tolist()))
+                            for j, m in enumerate(res.muscles)},
+            "support": dict(zip(res.muscles, res.support[i].tolist())),
+            "progression": dict(zip(res.muscles, res.progression[i].tolist())),
+            "mass_matrix": res.mass_matrix[i].tolist(),
+            "com": res.com[i].tolist(),
+            "foot_position": float(res.foot_position[i]),
+        })
+    return rows
+
+
+def _print_table(res: Result) -> None:
+    for i in range(len(res.postures)):
+        p = ", ".join(f"{c} {v:g}" for c, v in zip(POSTURE_COLUMNS, res.postures[i]))
+        a = ", ".join(f"{c} {v:g}" + (" (outside the model's range)" if o else "")
+                      for c, v, o in zip(OPENSIM_COLUMNS, res.opensim_angles[i], res.out_of_range[i]))
+        print(f"posture: {p}  [deg]")
+        print(f"OpenSim: {a}  [deg]")
+        if not res.valid[i]:
+            print("WARNING: lumbar flexion exceeds 90 deg: outside the paper's constraint")
+        print(f"COM ({res.com[i, 0]:.4f}, {res.com[i, 1]:.4f}) m, foot position {res.foot_position[i]:.4f}")
+        print(f"{'muscle':14s}{'support':>12s}{'progression':>13s}  moment arms hip/knee/ankle/lumbar [m]   (potentials: m s^-2 N^-1)")
+        order = np.argsort(-res.support[i])
+        for j in order:
+            r = " ".join(f"{v:8.4f}" for v in res.moment_arms[i, j])
+            print(f"{res.muscles[j]:14s}{res.support[i, j]:12.3e}{res.progression[i, j]:13.3e}  {r}")
+        print()
+
+
+def cmd_evaluate(args) -> None:
+    single = [args.theta1, args.theta2, args.theta3, args.pelvis_tilt]
+    if args.postures is not None:
+        if any(v is not None for v in single):
+            raise InputError("give either --postures FILE or --theta1/--theta2/--theta3/--pelvis-tilt, not both")
+        postures = _read_postures(args.postures)
+    else:
+        missing = [n for n, v in zip(("--theta1", "--theta2", "--theta3", "--pelvis-tilt"), single) if v is None]
+        if missing:
+            raise InputError(f"missing {', '.join(missing)} (or give --postures FILE.json)")
+        postures = [[args.theta0] + single]
+    model = load_model(args.model)
+    res = evaluate(model, postures, options=Options(args.pivot, args.bilateral, args.welded_foot))
+    if args.json:
+        json.dump({"model": model.name, "options": vars(res.options), "muscles": res.muscles, "rows": _rows(res)},
+                  sys.stdout, indent=1)
+        print()
+    else:
+        _print_table(res)
+
+
+def cmd_grid(args) -> None:
+    from .grid import long_table, momentum_transfer_grid
+
+    suffix = args.out.suffix.lower()
+    if suffix not in (".csv", ".parquet"):
+        raise InputError(f"{args.out}: use a .csv or .parquet file name")
+    if not args.out.parent.exists():
+        raise InputError(f"{args.out.parent}: no such directory")
+    model = load_model(args.model)
+    res = evaluate(model, momentum_transfer_grid(), options=Options(args.pivot, args.bilateral, args.welded_foot),
+                   paths=False)
+    table = long_table(res)
+    if suffix == ".csv":
+        table.to_csv(args.out, index=False)
+    else:
+        try:
+            table.to_parquet(args.out, index=False)
+        except ImportError:
+            raise InputError("writing .parquet needs pyarrow (pip install pyarrow); use .csv otherwise") from None
+    print(f"{args.out}: {len(res.postures)} postures x {len(res.muscles)} muscles = {len(table)} rows")
+
+
+def main(argv: list[str] | None = None) -> int:
+    try:
+        args = build_parser().parse_args(argv)
+        if args.command == "evaluate":
+            cmd_evaluate(args)
+        elif args.command == "grid":
+            cmd_grid(args)
+        elif args.command == "bench":
+            from .bench import run
+
+            run(args)
+        return 0
+    except (InputError, ModelError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except BrokenPipeError:  # e.g. piped into `head`
+        sys.stderr.close()
+        return 0
+    except OSError as e:
+        print(f"error: {e.filename or ''}: {e.strerror or e}", file=sys.stderr)
+        return EXIT_BAD_INPUT

@@ -1,0 +1,137 @@
+"""The .osim reader: identical numbers from the bundled asset and the original file, the joint and
+function types the issue names (checked against OpenSim where it imports), and one-line errors."""
+
+import numpy as np
+import pytest
+
+import explorer
+from explorer import kinematics, muscles
+from explorer.errors import ModelError
+
+from .conftest import OSIM, opensim_or_skip, random_postures, shared_osim
+from .synthetic import model_xml
+
+
+@pytest.mark.parametrize("name", ["gait2354", "gait2392"])
+def test_bundled_asset_equals_original_osim(name):
+    original = explorer.read_osim(shared_osim(name))
+    bundled = explorer.load_model(name)
+    post = random_postures(300, seed=2, wide=True)
+    a = explorer.evaluate(bundled, post)
+    b = explorer.evaluate(original, post)
+    for field in ("lengths", "moment_arms", "mass_matrix", "support", "progression", "com", "body_transforms"):
+        assert np.array_equal(getattr(a, field), getattr(b, field)), field
+    assert a.muscles == b.muscles
+
+
+def test_bundled_models_carry_every_right_side_muscle(gait2354, gait2392):
+    assert len(explorer.right_side_muscles(gait2354)) == 27  # 24 leg + 3 trunk
+    assert len(explorer.right_side_muscles(gait2392)) == 46  # 43 leg + 3 trunk
+    rf = gait2354.muscle("rect_fem_r")
+    assert rf.max_isometric_force > 0 and rf.optimal_fiber_length > 0 and rf.tendon_slack_length > 0
+    kinds = {(p.condition is not None, p.moving is not None) for m in gait2354.muscles for p in m.points}
+    assert kinds == {(False, False), (True, False), (False, True)}
+
+
+def _write(tmp_path, text, name="m.osim"):
+    p = tmp_path / name
+    p.write_text(text)
+    return p
+
+
+def _synthetic_geometry(model, q_values):
+    sk = kinematics.skeleton(model)
+    q = np.array(q_values, float)
+    wrt = ("q1", "q2", "q3")
+    poses = kinematics.forward_kinematics(sk, q, wrt)
+    geom = muscles.muscle_geometry(sk, muscles.path_set(sk, ["m1_r"]), poses, q, wrt)
+    return sk, poses, geom
+
+
+def test_synthetic_model_against_opensim(tmp_path):
+    osim = opensim_or_skip()
+    path = _write(tmp_path, model_xml())
+    model = explorer.read_osim(path)
+    rng = np.random.default_rng(0)
+    q = rng.uniform(-1.9, 1.9, size=(60, 3))
+    q[:5, 1] = [-2.5, 2.5, -0.2, -0.19999, 0.0]  # spline extrapolation and the conditional boundary
+    sk, poses, geom = _synthetic_geometry(model, q)
+    m = osim.Model(str(path))
+    state = m.initSystem()
+    cs = m.getCoordinateSet()
+    mus = m.getMuscles().get("m1_r")
+    for i in range(len(q)):
+        for name, v in zip(sk.coordinate_names, q[i]):
+            cs.get(name).setValue(state, float(v), False)
+        m.realizePosition(state)
+        for b, body in enumerate(sk.bodies):
+            t = m.getBodySet().get(body).getTransformInGround(state)
+            r = np.array([[t.R().get(a, c) for c in range(3)] for a in range(3)])
+            p = np.array([t.p()[k] for k in range(3)])
+            assert np.abs(poses.transforms[i, b, :3, :3] - r).max() < 1e-12
+            assert np.abs(poses.transforms[i, b, :3, 3] - p).max() < 1e-12
+        assert abs(mus.getLength(state) - geom.lengths[i, 0]) < 1e-12
+        for k, c in enumerate(("q1", "q2", "q3")):
+            assert abs(mus.computeMomentArm(state, cs.get(c)) - geom.moment_arms[i, 0, k]) < 1e-9
+
+
+def test_synthetic_model_moment_arms_are_minus_dl_dq(tmp_path):
+    model = explorer.read_osim(_write(tmp_path, model_xml()))
+    q = np.random.default_rng(1).uniform(-1.5, 1.5, size=(40, 3))
+    _, _, geom = _synthetic_geometry(model, q)
+    h = 1e-6
+    for k in range(3):
+        dq = np.zeros(3)
+        dq[k] = h
+        lp = _synthetic_geometry(model, q + dq)[2].lengths
+        lm = _synthetic_geometry(model, q - dq)[2].lengths
+        fd = -(lp - lm) / (2 * h)
+        # away from the conditional point's switch; q2 stays inside its range, where OpenSim's moving
+        # point is not clamped (outside it OpenSim's moment arm is not -dl/dq: see muscles.py)
+        far = np.abs(q[:, 1] + 0.2) > 1e-3
+        assert np.abs(fd - geom.moment_arms[..., k])[far].max() < 1e-8
+
+
+@pytest.mark.parametrize("mutate, message", [
+    (lambda s: s.replace("<PinJoint name=\"pin\">", "<BallJoint name=\"pin\">").replace("</PinJoint>", "</BallJoint>"),
+     "BallJoint 'pin': joint type BallJoint is not supported"),
+    (lambda s: s.replace("<LinearFunction name=\"function\"><coefficients>1 0", "<PolynomialFunction name=\"function\"><coefficients>1 0").replace("</coefficients></LinearFunction></TransformAxis>", "</coefficients></PolynomialFunction></TransformAxis>"),
+     "unsupported function type PolynomialFunction"),
+    (lambda s: s.replace("<location>0.06 0.0 0.0</location>", "<location>0.06 oops 0.0</location>"),
+     "<location> is not numeric"),
+    (lambda s: s.replace("<mass>2.0</mass>", "<mass>nan</mass>"), "Body 'lower': <mass> has a non-finite value"),
+    (lambda s: s.replace("<socket_parent_frame>/bodyset/tip</socket_parent_frame>", "<socket_parent_frame>/bodyset/nowhere</socket_parent_frame>"),
+     "unknown body 'nowhere'"),
+    (lambda s: s.replace("</Model>", "<ConstraintSet><objects><CoordinateCouplerConstraint name=\"cc\"/></objects></ConstraintSet></Model>"),
+     "CoordinateCouplerConstraint"),
+])
+def test_unsupported_or_malformed_elements_are_named(tmp_path, mutate, message):
+    path = _write(tmp_path, mutate(model_xml()))
+    with pytest.raises(ModelError) as e:
+        explorer.read_osim(path)
+    text = str(e.value)
+    assert text.startswith("m.osim: ") and message in text and "\n" not in text
+
+
+def test_wrap_objects_are_refused(tmp_path):
+    wrap = "<PathWrapSet><objects><PathWrap name=\"w\"><wrap_object>cyl</wrap_object></PathWrap></objects></PathWrapSet>"
+    with pytest.raises(ModelError, match=r"Thelen2003Muscle 'm1_r': path wrapping <PathWrap> is not supported"):
+        explorer.read_osim(_write(tmp_path, model_xml(wrap=wrap)))
+
+
+def test_entity_expansion_is_refused(tmp_path):
+    bomb = ('<?xml version="1.0"?><!DOCTYPE lolz [<!ENTITY lol "lol"><!ENTITY lol2 "&lol;&lol;&lol;">]>'
+            '<OpenSimDocument Version="40000"><Model name="&lol2;"></Model></OpenSimDocument>')
+    with pytest.raises(ModelError, match="refused"):
+        explorer.read_osim(_write(tmp_path, bomb))
+
+
+def test_missing_and_malformed_files(tmp_path):
+    with pytest.raises(ModelError, match="no such model file"):
+        explorer.load_model(tmp_path / "absent.osim")
+    with pytest.raises(ModelError, match="not well-formed XML"):
+        explorer.read_osim(_write(tmp_path, "<OpenSimDocument><Model>"))
+    with pytest.raises(ModelError, match="unknown model 'nope'"):
+        explorer.load_model("nope")
+    with pytest.raises(ModelError, match="not an OpenSim model"):
+        explorer.read_osim(_write(tmp_path, "<html></html>"))

@@ -1,0 +1,101 @@
+"""Kinematics and muscle geometry against OpenSim 4.6: the committed reference files (made by
+scripts/make_opensim_reference.py) always, and a live OpenSim run wherever `opensim` imports."""
+
+import numpy as np
+import pytest
+
+import explorer
+from explorer import kinematics, muscles
+from explorer.evaluation import right_side_muscles
+
+from .conftest import REFERENCE, opensim_or_skip, random_postures, shared_osim
+
+TOL = 1e-6  # m: the issue's bar; the measured agreement is ~1e-15
+
+
+def _ours(model, ref):
+    sk = kinematics.skeleton(model)
+    cols = [list(ref["coordinate_names"]).index(c) for c in sk.coordinate_names]
+    q = ref["coordinate_values"][:, cols]
+    wrt = muscles.MOMENT_ARM_COORDINATES
+    poses = kinematics.forward_kinematics(sk, q, wrt)
+    ps = muscles.path_set(sk, list(ref["muscle_names"]))
+    return sk, poses, muscles.muscle_geometry(sk, ps, poses, q, wrt)
+
+
+@pytest.mark.parametrize("name", ["gait2354", "gait2392"])
+def test_against_committed_opensim_reference(name):
+    ref = np.load(REFERENCE / f"{name}_opensim.npz")
+    model = explorer.load_model(name)
+    assert list(ref["muscle_names"]) == right_side_muscles(model)  # every right-side muscle, trunk too
+    assert tuple(ref["moment_arm_coordinates"]) == muscles.MOMENT_ARM_COORDINATES
+    assert len(ref["lengths"]) >= 200
+    sk, poses, geom = _ours(model, ref)
+    bodies = [list(ref["body_names"]).index(b) for b in sk.bodies]
+    assert np.abs(poses.transforms - ref["body_transforms"][:, bodies]).max() < 1e-12
+    assert np.abs(geom.lengths - ref["lengths"]).max() < TOL
+    assert np.abs(geom.moment_arms - ref["moment_arms"]).max() < TOL
+    # Active path points, one by one, where OpenSim lists them.
+    for i in range(0, len(ref["lengths"]), 25):
+        for j, _ in enumerate(ref["muscle_names"]):
+            count = ref["path_point_counts"][i, j]
+            start = muscles.path_set(sk, list(ref["muscle_names"])).start
+            end = start[j + 1] if j + 1 < len(start) else geom.points.shape[1]
+            ours = geom.points[i, start[j]:end][geom.active[i, start[j]:end]]
+            assert len(ours) == count
+            assert np.abs(ours - ref["path_points"][i, j, :count]).max() < TOL
+
+
+def test_reference_covers_beyond_table1_and_moving_points():
+    ref = np.load(REFERENCE / "gait2354_opensim.npz")
+    hip = ref["coordinate_values"][:, list(ref["coordinate_names"]).index("hip_flexion_r")]
+    assert np.degrees(hip).max() > 125  # Table 1 reaches 130 deg, past the model's 120
+    counts = ref["path_point_counts"][:, list(ref["muscle_names"]).index("rect_fem_r")]
+    assert len(set(counts.tolist())) > 1  # the conditional point switches on and off
+
+
+@pytest.mark.parametrize("name", ["gait2354", "gait2392"])
+def test_live_opensim_at_new_postures(name):
+    osim = opensim_or_skip()
+    path = shared_osim(name)
+    model = explorer.load_model(name)
+    res = explorer.evaluate(model, random_postures(40, seed=7, wide=True))
+    m = osim.Model(str(path))
+    state = m.initSystem()
+    coords = m.getCoordinateSet()
+    arm_coords = [coords.get(c) for c in muscles.MOMENT_ARM_COORDINATES]
+    worst_len = worst_arm = worst_origin = 0.0
+    for i in range(len(res.postures)):
+        for c, v in zip(res.coordinate_names, res.coordinates[i]):
+            coords.get(c).setValue(state, float(v), False)
+        m.realizePosition(state)
+        for j, name_j in enumerate(res.muscles):
+            mus = m.getMuscles().get(name_j)
+            worst_len = max(worst_len, abs(mus.getLength(state) - res.lengths[i, j]))
+            for k, c in enumerate(arm_coords):
+                worst_arm = max(worst_arm, abs(mus.computeMomentArm(state, c) - res.moment_arms[i, j, k]))
+        # Our ground frame is OpenSim's with pelvis_tx/ty moved to put the pivot at the origin.
+        for b, body in enumerate(res.bodies):
+            p = m.getBodySet().get(body).getTransformInGround(state).p()
+            worst_origin = max(worst_origin, np.abs(np.array([p[0], p[1], p[2]]) - res.body_transforms[i, b, :3, 3]).max())
+    assert worst_len < TOL and worst_arm < TOL and worst_origin < 1e-9
+
+
+def test_live_opensim_functions():
+    osim = opensim_or_skip()
+    from explorer import functions as fn
+
+    rng = np.random.default_rng(3)
+    for n in (2, 3, 4, 7, 12):
+        x = np.sort(rng.uniform(-2, 2, n))
+        y = rng.normal(size=n)
+        xs = np.linspace(x[0] - 1, x[-1] + 1, 301)  # extrapolation on both sides too
+        for theirs, ours in ((osim.SimmSpline(), fn.simm_spline(x, y)),
+                             (osim.PiecewiseLinearFunction(), fn.PiecewiseLinearFunction(x, y))):
+            for a, b in zip(x, y):
+                theirs.addPoint(float(a), float(b))
+            v = np.array([theirs.calcValue(osim.Vector(1, float(t))) for t in xs])
+            assert np.abs(ours(xs) - v).max() < 1e-12
+    # OpenSim 4.6 reads <NaturalCubicSpline> as a SimmSpline.
+    alias = osim.OpenSimObject.newInstanceOfType("NaturalCubicSpline")
+    assert alias.getConcreteClassName() == "SimmSpline"
