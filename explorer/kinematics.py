@@ -112,7 +112,12 @@ def skeleton(model: Model, bodies: tuple[str, ...] | None = None) -> Skeleton:
 
 def default_coordinates(sk: Skeleton, n: int) -> np.ndarray:
     """(n, C) every coordinate at its default value."""
-    return np.tile([sk.model.coordinates[c].default for c in sk.coordinate_names], (n, 1)).astype(float)
+    return np.repeat(_defaults(sk)[None], n, axis=0)
+
+
+@lru_cache(maxsize=16)
+def _defaults(sk: Skeleton) -> np.ndarray:
+    return np.array([sk.model.coordinates[c].default for c in sk.coordinate_names], float)
 
 
 @dataclass(frozen=True)
@@ -202,5 +207,9 @@ def forward_kinematics(sk: Skeleton, q: np.ndarray, wrt: tuple[str, ...] = ()) -
     x[..., :3, :3] = np.stack(rot, axis=1)
     x[..., :3, 3] = np.stack(pos, axis=1)
     x[..., 3, 3] = 1.0
-    moves = np.stack([sk.moved_by(k) for k in wrt], axis=1) if wrt else np.zeros((nb, 0), bool)
-    return Poses(x, w, v, moves)
+    return Poses(x, w, v, _moves(sk, wrt))
+
+
+@lru_cache(maxsize=64)
+def _moves(sk: Skeleton, wrt: tuple[str, ...]) -> np.ndarray:
+    return np.stack([sk.moved_by(k) for k in wrt], axis=1) if wrt else np.zeros((len(sk.bodies), 0), bool)

@@ -13,6 +13,7 @@ from functools import lru_cache
 
 import numpy as np
 
+from .functions import value_and_derivative
 from .kinematics import Poses, Skeleton, cross
 from .model import Muscle
 
@@ -80,9 +81,17 @@ def local_points(ps: PathSet, q: np.ndarray):
             # As OpenSim 4.6 does: the location follows the coordinate clamped to its range, but the
             # velocity (hence the moment arm) the unclamped value. Past the range the two disagree
             # (r != -dl/dq for this point); such postures are flagged out of range.
-            local[:, slot, a] = f(np.clip(q[:, c], lo, hi))
-            if not f.is_constant:
-                dlocal.setdefault((slot, c), np.zeros((n, 3)))[:, a] = f.derivative(q[:, c])
+            qc = q[:, c]
+            if f.is_constant:
+                local[:, slot, a] = f(qc)
+                continue
+            clamped = np.clip(qc, lo, hi)
+            value, slope = value_and_derivative(f, qc)
+            if np.array_equal(clamped, qc):
+                local[:, slot, a] = value
+            else:
+                local[:, slot, a] = f(clamped)
+            dlocal.setdefault((slot, c), np.zeros((n, 3)))[:, a] = slope
     return local, dlocal
 
 

@@ -50,6 +50,32 @@ def foot_landmarks(model: Model) -> FootLandmarks:
 
 
 @dataclass(frozen=True)
+class _MassProperties:
+    body_index: np.ndarray  # (7,) skeleton index of each body of LINK_BODIES
+    body_mass: np.ndarray  # (7,)
+    body_com: np.ndarray  # (7, 3) body frame
+    body_inertia: np.ndarray  # (7, 3, 3)
+    membership: np.ndarray  # (4, 7) 1 where body b belongs to link l
+    link_of_body: np.ndarray  # (7,)
+    weights: np.ndarray  # (4, 7) mass fraction of body b in link l
+    factor: np.ndarray  # (4,) 2 for the legs when both move together
+    link_mass: np.ndarray  # (4,) kg, factor included
+
+
+@lru_cache(maxsize=32)
+def _mass_properties(sk: Skeleton, bilateral: bool) -> _MassProperties:
+    bodies = [sk.model.bodies[b] for b in LINK_BODIES]
+    mass = np.array([b.mass for b in bodies])
+    link_of_body = np.array([i for i, link in enumerate(LINKS) for _ in link])
+    membership = (link_of_body[None, :] == np.arange(4)[:, None]).astype(float)
+    link_total = membership @ mass
+    factor = np.array([2.0, 2.0, 2.0, 1.0]) if bilateral else np.ones(4)
+    return _MassProperties(np.array([sk.index(b) for b in LINK_BODIES]), mass, np.array([b.mass_center for b in bodies]),
+                           np.array([b.inertia for b in bodies]), membership, link_of_body,
+                           membership * mass / link_total[:, None], factor, factor * link_total)
+
+
+@dataclass(frozen=True)
 class PlanarModel:
     """The 2D model at N postures, ground frame with the pivot at the origin (m, kg, kg m^2)."""
 
@@ -76,28 +102,17 @@ def planar_model(sk: Skeleton, poses: Poses, landmarks: FootLandmarks, pivot: st
                  bilateral: bool = False, welded_foot: bool = False) -> PlanarModel:
     if pivot not in PIVOTS:
         raise InputError(f"pivot {pivot!r}: use one of {', '.join(PIVOTS)}")
-    model = sk.model
     x = poses.transforms
-    n = x.shape[0]
-    mass = np.zeros(4)
-    com = np.zeros((n, 4, 2))
-    inertia = np.zeros((n, 4))
-    for i, bodies in enumerate(LINKS):
-        factor = 2.0 if bilateral and i < 3 else 1.0  # both legs move together
-        ms, cs, izz = [], [], []
-        for b in bodies:
-            body = model.bodies[b]
-            xb = x[:, sk.index(b)]
-            r = xb[:, :3, :3]
-            ms.append(body.mass)
-            cs.append(_point(xb, body.mass_center)[:, :2])
-            izz.append(np.einsum("ni,ij,nj->n", r[:, 2], body.inertia, r[:, 2]))  # (R I R^T)_zz
-        ms = np.array(ms)
-        mass[i] = factor * ms.sum()
-        com[:, i] = np.einsum("b,bni->ni", ms, np.array(cs)) / ms.sum()
-        # Parallel-axis theorem: each body's own Izz plus m d^2 to the link centre.
-        d2 = ((np.array(cs) - com[None, :, i]) ** 2).sum(-1)
-        inertia[:, i] = factor * (np.array(izz) + ms[:, None] * d2).sum(0)
+    mp = _mass_properties(sk, bilateral)
+    xb = x[:, mp.body_index]  # (N, 7, 4, 4)
+    body_com = (np.einsum("nbij,bj->nbi", xb[..., :3, :3], mp.body_com) + xb[..., :3, 3])[..., :2]
+    r_z = xb[..., 2, :3]  # third row of each R: Izz in ground = r_z I r_z^T
+    body_izz = np.einsum("nbi,bij,nbj->nb", r_z, mp.body_inertia, r_z)
+    # Link COM: mass-weighted; link Izz: parallel-axis theorem about it (in-plane distances).
+    com = np.einsum("lb,nbi->nli", mp.weights, body_com)
+    d2 = ((body_com - com[:, mp.link_of_body]) ** 2).sum(-1)
+    inertia = (body_izz + mp.body_mass * d2) @ mp.membership.T * mp.factor
+    mass = mp.link_mass
     ankle = x[:, sk.index("talus_r"), :2, 3]
     knee = x[:, sk.index("tibia_r"), :2, 3]
     hip = x[:, sk.index("femur_r"), :2, 3]

@@ -1,0 +1,17 @@
+#!/usr/bin/env bash
+# Set up a fresh machine and run the whole test suite (the README's test command; CI runs it too).
+#   - Debian's chromium for the browser tests (Playwright drives /usr/bin/chromium; no browser download)
+#   - the package with its test extras
+#   - OpenSim 4.6, the oracle for the live comparisons (skipped, not failed, where it cannot install)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+if [ ! -x /usr/bin/chromium ]; then
+    SUDO=""; [ "$(id -u)" -eq 0 ] || SUDO="sudo"
+    $SUDO apt-get update -qq
+    DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq chromium >/dev/null
+fi
+python -m pip install -q --disable-pip-version-check -e ".[test]"
+python -m pip install -q --disable-pip-version-check "opensim>=4.6" \
+    || echo "note: opensim could not be installed here; live OpenSim comparisons will be skipped"
+python -m pytest -q "$@"
