@@ -51,7 +51,7 @@ def foot_landmarks(model: Model) -> FootLandmarks:
 
 @dataclass(frozen=True)
 class _MassProperties:
-    body_index: np.ndarray  # (7,) skeleton index of each body of LINK_BODIES
+    body_index: np.ndarray | None  # (7,) skeleton index of each body below; None: the skeleton's own order
     body_mass: np.ndarray  # (7,)
     body_com: np.ndarray  # (7, 3) body frame
     body_inertia: np.ndarray  # (7, 3, 3)
@@ -64,15 +64,19 @@ class _MassProperties:
 
 @lru_cache(maxsize=32)
 def _mass_properties(sk: Skeleton, bilateral: bool) -> _MassProperties:
-    bodies = [sk.model.bodies[b] for b in LINK_BODIES]
+    link_of = {b: i for i, link in enumerate(LINKS) for b in link}
+    # In the skeleton's own body order where it holds just these bodies: no gather per call.
+    names = list(sk.bodies) if set(sk.bodies) == set(LINK_BODIES) else list(LINK_BODIES)
+    index = None if names == list(sk.bodies) else np.array([sk.index(b) for b in names])
+    bodies = [sk.model.bodies[b] for b in names]
     mass = np.array([b.mass for b in bodies])
-    link_of_body = np.array([i for i, link in enumerate(LINKS) for _ in link])
+    link_of_body = np.array([link_of[b] for b in names])
     membership = (link_of_body[None, :] == np.arange(4)[:, None]).astype(float)
     link_total = membership @ mass
     factor = np.array([2.0, 2.0, 2.0, 1.0]) if bilateral else np.ones(4)
-    return _MassProperties(np.array([sk.index(b) for b in LINK_BODIES]), mass, np.array([b.mass_center for b in bodies]),
-                           np.array([b.inertia for b in bodies]), membership, link_of_body,
-                           membership * mass / link_total[:, None], factor, factor * link_total)
+    return _MassProperties(index, mass, np.array([b.mass_center for b in bodies]), np.array([b.inertia for b in bodies]),
+                           membership, link_of_body, membership * mass / link_total[:, None], factor,
+                           factor * link_total)
 
 
 @dataclass(frozen=True)
@@ -104,10 +108,10 @@ def planar_model(sk: Skeleton, poses: Poses, landmarks: FootLandmarks, pivot: st
         raise InputError(f"pivot {pivot!r}: use one of {', '.join(PIVOTS)}")
     x = poses.transforms
     mp = _mass_properties(sk, bilateral)
-    xb = x[:, mp.body_index]  # (N, 7, 4, 4)
-    body_com = (np.einsum("nbij,bj->nbi", xb[..., :3, :3], mp.body_com) + xb[..., :3, 3])[..., :2]
-    r_z = xb[..., 2, :3]  # third row of each R: Izz in ground = r_z I r_z^T
-    body_izz = np.einsum("nbi,bij,nbj->nb", r_z, mp.body_inertia, r_z)
+    xb = x if mp.body_index is None else x[:, mp.body_index]  # (N, 7, 4, 4)
+    body_com = (xb[..., :2, :3] @ mp.body_com[..., None])[..., 0] + xb[..., :2, 3]
+    r_z = xb[..., 2:3, :3]  # third row of each R: Izz in ground = r_z I r_z^T
+    body_izz = ((r_z @ mp.body_inertia)[..., 0, :] * r_z[..., 0, :]).sum(-1)
     # Link COM: mass-weighted; link Izz: parallel-axis theorem about it (in-plane distances).
     com = np.einsum("lb,nbi->nli", mp.weights, body_com)
     d2 = ((body_com - com[:, mp.link_of_body]) ** 2).sum(-1)

@@ -36,7 +36,9 @@ def solve_spd(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     Gaussian elimination vectorised over N (no pivoting needed for SPD). LAPACK's batched solve
     pays a per-matrix call that dominates for 4 x 4 systems over thousands of postures."""
     n = a.shape[-1]
-    aug = np.ascontiguousarray(np.concatenate([a, b], axis=-1).transpose(1, 2, 0))  # (n, n+m, N)
+    aug = np.empty((n, n + b.shape[-1], a.shape[0]))  # postures last: each row op is one long vector op
+    aug[:, :n] = a.transpose(1, 2, 0)
+    aug[:, n:] = b.transpose(1, 2, 0)
     for k in range(n):
         pivot = aug[k, k].copy()
         if np.any(~(pivot > 0)):
