@@ -1,4 +1,4 @@
-"""Command line: `python -m explorer evaluate | grid | bench`.
+"""Command line: `python -m explorer evaluate | grid | trial | bench`.
 
 Bad input (a missing or malformed file, an unknown model, a NaN or non-numeric angle) ends with a
 one-line error on stderr and exit status 2, never a traceback.
@@ -61,6 +61,13 @@ def build_parser() -> argparse.ArgumentParser:
     gr = sub.add_parser("grid", help="the 9,025-posture momentum-transfer grid to CSV or Parquet")
     gr.add_argument("--out", type=Path, required=True, metavar="FILE.csv|FILE.parquet")
     _add_model_options(gr)
+
+    tr = sub.add_parser("trial", help="potentials at every frame of a trial (.mot/.sto coordinates or .csv of sagittal angles)")
+    tr.add_argument("file", type=Path, metavar="FILE")
+    tr.add_argument("--out", type=Path, required=True, metavar="FILE.csv")
+    tr.add_argument("--grf", type=Path, metavar="GRF.mot", help="ground reaction forces: mark right-foot stance frames")
+    tr.add_argument("--threshold", type=float, default=20.0, metavar="N", help="vertical force for stance (default 20 N)")
+    _add_model_options(tr)
 
     be = sub.add_parser("bench", help="time one posture, the whole grid, and OpenSim doing the same")
     be.add_argument("--repeats", type=int, default=200, help="single-posture repetitions (median reported)")
@@ -170,6 +177,27 @@ def cmd_grid(args) -> None:
     print(f"{args.out}: {len(res.postures)} postures x {len(res.muscles)} muscles = {len(table)} rows")
 
 
+def cmd_trial(args) -> None:
+    import dataclasses
+    import time
+
+    from . import trial as tr
+
+    if args.out.suffix.lower() != ".csv":
+        raise InputError(f"{args.out}: use a .csv file name")
+    t = tr.read_trial(args.file)
+    if args.grf is not None:
+        t = dataclasses.replace(t, marked=tr.right_foot_stance(args.grf, t.time, threshold=args.threshold),
+                                marked_label="stance")
+    model = load_model(args.model)
+    start = time.perf_counter()
+    res = evaluate(model, t.postures, options=Options(args.pivot, args.bilateral, args.welded_foot), paths=False)
+    elapsed = time.perf_counter() - start
+    tr.trial_table(t, res).to_csv(args.out, index=False)
+    marked = f", {int(t.marked.sum())} {t.marked_label} frames" if t.marked is not None else ""
+    print(f"{args.out}: {len(t.time)} frames x {len(res.muscles)} muscles{marked}; computed in {elapsed * 1e3:.1f} ms")
+
+
 def main(argv: list[str] | None = None) -> int:
     try:
         args = build_parser().parse_args(argv)
@@ -177,6 +205,8 @@ def main(argv: list[str] | None = None) -> int:
             cmd_evaluate(args)
         elif args.command == "grid":
             cmd_grid(args)
+        elif args.command == "trial":
+            cmd_trial(args)
         elif args.command == "bench":
             from .bench import run
 

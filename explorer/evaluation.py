@@ -16,8 +16,9 @@ from .errors import InputError
 from .model import Model
 
 
-# From this many postures on, muscle geometry is computed per distinct joint pose (same numbers).
-GROUPED_FROM = 64
+# From this many postures on (a grid, not a trial), muscle geometry is computed per distinct joint
+# pose: the same numbers, far fewer poses.
+GROUPED_FROM = 1000
 
 
 @dataclass(frozen=True)

@@ -91,6 +91,8 @@ class Muscle:
     tendon_slack_length: float  # m
     pennation_angle: float  # rad, at optimal fibre length
     points: tuple[PathPoint, ...]
+    kind: str = "Thelen2003Muscle"  # the OpenSim muscle class
+    k_shape_active: float = 0.45  # Thelen 2003 active force-length width (KshapeActive)
 
 
 @dataclass(frozen=True, eq=False)  # identity hash: compiled forms are cached per loaded model
@@ -329,6 +331,8 @@ class _Reader:
                 self.number(m, "tendon_slack_length", where),
                 self.number(m, "pennation_angle_at_optimal", where, "0"),
                 tuple(points),
+                m.tag,
+                self.number(m, "KshapeActive", where, "0.45"),
             ))
         return tuple(out)
 
@@ -418,7 +422,8 @@ def to_json(model: Model) -> dict:
                     "axes": [axis(a) for a in j.axes]} for j in model.joints],
         "muscles": [{"name": m.name, "max_isometric_force": m.max_isometric_force,
                      "optimal_fiber_length": m.optimal_fiber_length, "tendon_slack_length": m.tendon_slack_length,
-                     "pennation_angle": m.pennation_angle, "points": [point(p) for p in m.points]} for m in model.muscles],
+                     "pennation_angle": m.pennation_angle, "points": [point(p) for p in m.points],
+                     "kind": m.kind, "k_shape_active": m.k_shape_active} for m in model.muscles],
     }
 
 
@@ -440,7 +445,8 @@ def from_json(d: dict, source: str) -> Model:
                          moving=tuple((c, fn.from_dict(f)) for c, f in p["moving"]) if "moving" in p else None)
 
     muscles = tuple(Muscle(m["name"], m["max_isometric_force"], m["optimal_fiber_length"], m["tendon_slack_length"],
-                           m["pennation_angle"], tuple(point(p) for p in m["points"])) for m in d["muscles"])
+                           m["pennation_angle"], tuple(point(p) for p in m["points"]), m.get("kind", "Thelen2003Muscle"),
+                           m.get("k_shape_active", 0.45)) for m in d["muscles"])
     return Model(d["name"], source, bodies, joints, coords, muscles, _arr(d["gravity"]))
 
 

@@ -1,0 +1,27 @@
+"""Muscle groups of the bundled models (right side), for summing or showing apart, and for the
+strength what-ifs ("quadriceps -40 %"). A group lists the members a model actually has."""
+
+from __future__ import annotations
+
+GROUPS: dict[str, tuple[str, ...]] = {
+    "gluteus maximus": ("glut_max1_r", "glut_max2_r", "glut_max3_r"),
+    "gluteus medius": ("glut_med1_r", "glut_med2_r", "glut_med3_r"),
+    "gluteus minimus": ("glut_min1_r", "glut_min2_r", "glut_min3_r"),
+    "vasti": ("vas_med_r", "vas_int_r", "vas_lat_r"),
+    "quadriceps": ("rect_fem_r", "vas_med_r", "vas_int_r", "vas_lat_r"),
+    "hamstrings": ("semimem_r", "semiten_r", "bifemlh_r", "bifemsh_r"),
+    "gastrocnemius": ("med_gas_r", "lat_gas_r"),
+    "plantarflexors": ("med_gas_r", "lat_gas_r", "soleus_r", "tib_post_r", "flex_dig_r", "flex_hal_r",
+                       "per_brev_r", "per_long_r"),
+    "dorsiflexors": ("tib_ant_r", "ext_dig_r", "ext_hal_r", "per_tert_r"),
+    "adductors": ("add_long_r", "add_brev_r", "add_mag1_r", "add_mag2_r", "add_mag3_r", "grac_r", "pect_r"),
+    "hip flexors": ("iliacus_r", "psoas_r", "rect_fem_r", "sar_r", "tfl_r"),
+    "trunk": ("ercspn_r", "intobl_r", "extobl_r"),
+}
+
+
+def groups_for(muscles: list[str]) -> dict[str, list[str]]:
+    """The groups with at least one member among `muscles`, each listing only those members."""
+    have = set(muscles)
+    out = {g: [m for m in members if m in have] for g, members in GROUPS.items()}
+    return {g: ms for g, ms in out.items() if ms}

@@ -1,0 +1,177 @@
+"""Whole trials, frame by frame: OpenSim coordinate files (.mot/.sto), plain CSVs of sagittal
+angles, and ground reaction forces to mark when the right foot is on the ground.
+
+From OpenSim coordinates the 2D angles follow by inverting Eqs. 17-20 without assuming a flat
+foot (posture.sagittal_angles), so theta0 = pelvis_tilt + hip + knee + ankle may be non-zero.
+Only the sagittal coordinates enter the 2D model; the others in a file are read and ignored.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .errors import InputError
+from .posture import OPENSIM_COORDINATES, POSTURE_COLUMNS, as_postures, sagittal_angles
+
+from .model import ASSETS
+
+# The bundled demo: a synthetic (not recorded) sit-to-stand, scripts/make_synthetic_trial.py.
+SYNTHETIC_TRIAL = ASSETS / "trials" / "synthetic_sit_to_stand.csv"
+# A vertical ground reaction force above this (N) puts the foot on the ground.
+STANCE_THRESHOLD_N = 20.0
+
+
+@dataclass(frozen=True)
+class Trial:
+    name: str
+    time: np.ndarray  # (T,) s
+    postures: np.ndarray  # (T, 5) theta0..theta3, pelvic tilt, degrees
+    marked: np.ndarray | None = None  # (T,) bool: stance or momentum-transfer frames, when known
+    marked_label: str = ""  # what `marked` means ("stance", "momentum transfer")
+
+
+def _read_table(path: Path) -> tuple[dict[str, str], list[str], np.ndarray]:
+    """An OpenSim storage file: header lines up to `endheader`, a tab-separated column row, numbers."""
+    try:
+        lines = path.read_text().splitlines()
+    except FileNotFoundError:
+        raise InputError(f"{path}: no such file") from None
+    except UnicodeDecodeError:
+        raise InputError(f"{path}: not a text file") from None
+    header = {}
+    for i, line in enumerate(lines):
+        if line.strip().lower() == "endheader":
+            break
+        if "=" in line:
+            k, v = line.split("=", 1)
+            header[k.strip()] = v.strip()
+    else:
+        raise InputError(f"{path.name}: no 'endheader' line (not an OpenSim .mot/.sto file)")
+    rest = [ln for ln in lines[i + 1:] if ln.strip()]
+    if not rest:
+        raise InputError(f"{path.name}: no column names after 'endheader'")
+    columns = rest[0].split("\t") if "\t" in rest[0] else rest[0].split()
+    columns = [c.strip() for c in columns]
+    rows = []
+    for k, line in enumerate(rest[1:]):
+        parts = line.split()
+        if len(parts) != len(columns):
+            raise InputError(f"{path.name}: data row {k + 1} has {len(parts)} values for {len(columns)} columns")
+        try:
+            rows.append([float(p) for p in parts])
+        except ValueError:
+            raise InputError(f"{path.name}: data row {k + 1} has a non-numeric value") from None
+    data = np.array(rows, dtype=float).reshape(-1, len(columns))
+    if not np.all(np.isfinite(data)):
+        r, c = np.argwhere(~np.isfinite(data))[0]
+        raise InputError(f"{path.name}: row {r + 1} column {columns[c]!r} is {data[r, c]}")
+    return header, columns, data
+
+
+def read_mot(path: str | Path) -> Trial:
+    """An OpenSim coordinates file (`time` + coordinate columns; inDegrees=yes|no)."""
+    path = Path(path)
+    header, columns, data = _read_table(path)
+    if "time" not in columns:
+        raise InputError(f"{path.name}: no 'time' column")
+    missing = [c for c in OPENSIM_COORDINATES if c not in columns]
+    if missing:
+        raise InputError(f"{path.name}: missing coordinate column(s) {', '.join(missing)}")
+    in_degrees = header.get("inDegrees", "yes").lower()
+    if in_degrees not in ("yes", "no"):
+        raise InputError(f"{path.name}: inDegrees={header['inDegrees']!r} (yes or no)")
+    cols = np.stack([data[:, columns.index(c)] for c in OPENSIM_COORDINATES], axis=1)
+    if in_degrees == "no":
+        cols = np.degrees(cols)
+    # OPENSIM_COORDINATES order is ankle, knee, hip, lumbar, pelvis tilt (posture.OPENSIM_COLUMNS).
+    postures = sagittal_angles(cols)
+    return Trial(path.stem, data[:, columns.index("time")], postures)
+
+
+def read_sagittal_csv(path: str | Path) -> Trial:
+    """A plain CSV: time, theta1, theta2, theta3, pelvic_tilt (degrees), optionally theta0 and a
+    0/1 `momentum_transfer` column; lines starting with # are comments."""
+    import pandas as pd
+
+    path = Path(path)
+    try:
+        table = pd.read_csv(path, comment="#")
+    except FileNotFoundError:
+        raise InputError(f"{path}: no such file") from None
+    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as e:
+        raise InputError(f"{path.name}: not a readable CSV ({str(e).splitlines()[0]})") from None
+    table.columns = [str(c).strip() for c in table.columns]
+    need = ["time", "theta1", "theta2", "theta3", "pelvic_tilt"]
+    missing = [c for c in need if c not in table.columns]
+    if missing:
+        raise InputError(f"{path.name}: missing column(s) {', '.join(missing)} (expected {', '.join(need)})")
+    cols = (["theta0"] if "theta0" in table.columns else []) + need[1:]
+    try:
+        values = table[cols].to_numpy(dtype=float)
+        time = table["time"].to_numpy(dtype=float)
+    except ValueError:
+        raise InputError(f"{path.name}: a non-numeric angle or time") from None
+    if not np.all(np.isfinite(time)):
+        raise InputError(f"{path.name}: a non-finite time value")
+    postures = as_postures(values, where=path.name)
+    marked = table["momentum_transfer"].to_numpy(dtype=float) > 0.5 if "momentum_transfer" in table.columns else None
+    return Trial(path.stem, time, postures, marked, "momentum transfer" if marked is not None else "")
+
+
+def read_trial(path: str | Path) -> Trial:
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix in (".mot", ".sto"):
+        return read_mot(path)
+    if suffix == ".csv":
+        return read_sagittal_csv(path)
+    raise InputError(f"{path.name}: use an OpenSim .mot/.sto coordinates file or a .csv of sagittal angles")
+
+
+def right_foot_stance(grf_path: str | Path, time: np.ndarray, right_heel_z: float | None = None,
+                      threshold: float = STANCE_THRESHOLD_N) -> np.ndarray:
+    """(T,) bool: frames at `time` where the plate under the right foot reads a vertical force above
+    `threshold`. The right foot's plate is the one whose loaded centre of pressure lies on the right
+    (OpenSim's z points right; `right_heel_z` refines the split when given)."""
+    path = Path(grf_path)
+    _, columns, data = _read_table(path)
+    if "time" not in columns:
+        raise InputError(f"{path.name}: no 'time' column")
+    plates = sorted({c[: -len("ground_force_vy")] for c in columns if c.endswith("ground_force_vy")})
+    if not plates:
+        raise InputError(f"{path.name}: no '*ground_force_vy' column")
+    split = 0.0 if right_heel_z is None else right_heel_z / 2
+    best, best_z = None, -np.inf
+    for p in plates:
+        fy = data[:, columns.index(p + "ground_force_vy")]
+        pz_col = p + "ground_force_pz"
+        loaded = fy > threshold
+        if pz_col in columns and loaded.any():
+            z = float(np.median(data[loaded, columns.index(pz_col)]))
+            if z > best_z:
+                best, best_z = p, z
+    if best is None or best_z < split:
+        raise InputError(f"{path.name}: no force plate with a loaded centre of pressure on the right side")
+    fy = np.interp(time, data[:, columns.index("time")], data[:, columns.index(best + "ground_force_vy")])
+    return fy > threshold
+
+
+def trial_table(trial: Trial, result):
+    """One row per frame and muscle (pandas DataFrame)."""
+    import pandas as pd
+
+    t, m = result.support.shape
+    cols = {"frame": np.repeat(np.arange(t), m), "time": np.repeat(trial.time, m)}
+    if trial.marked is not None:
+        cols[trial.marked_label.replace(" ", "_") or "marked"] = np.repeat(trial.marked, m)
+    for i, c in enumerate(POSTURE_COLUMNS):
+        cols[c] = np.repeat(result.postures[:, i], m)
+    cols["valid"] = np.repeat(result.valid, m)
+    cols["foot_position"] = np.repeat(result.foot_position, m)
+    cols["muscle"] = np.tile(np.array(result.muscles, dtype=object), t)
+    cols["support"] = result.support.reshape(-1)
+    cols["progression"] = result.progression.reshape(-1)
+    return pd.DataFrame(cols)
