@@ -1,0 +1,110 @@
+"""The 2D potentials checked against the full 3D OpenSim model, as the paper checked its method
+against traditional simulation (needs `pip install opensim`; everything else runs without it).
+
+At a posture: both legs posed alike (the right leg's sagittal angles on both sides), gravity off,
+speeds zero, both calcanei welded to the ground where they stand, every muscle's tension
+overridden to zero but one at 1 N; OpenSim then solves the constrained accelerations and the whole
+body's centre-of-mass acceleration is that muscle's 3D potential (m s^-2 N^-1).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .errors import InputError
+
+# Left-side coordinates that mirror the right leg's sagittal angles.
+MIRRORED = {"hip_flexion_l": "hip_flexion_r", "knee_angle_l": "knee_angle_r", "ankle_angle_l": "ankle_angle_r"}
+
+
+def available() -> bool:
+    try:
+        import opensim  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def opensim_model_path(model) -> Path | None:
+    """The .osim behind a loaded model: its own source, or the original of a bundled one in ../shared."""
+    from .model import BUNDLED
+
+    src = Path(model.source)
+    if src.suffix == ".osim":
+        return src
+    shared = Path(__file__).resolve().parent.parent.parent / "shared" / "models"
+    for key, stem in BUNDLED.items():
+        if src.stem == key and (shared / f"{stem}.osim").exists():
+            return shared / f"{stem}.osim"
+    return None
+
+
+@dataclass(frozen=True)
+class Potentials3D:
+    muscles: list[str]
+    task: np.ndarray  # (N, 2, M) COM acceleration per newton: progression (x), support (y)
+    seconds: np.ndarray  # (N,) wall time per posture
+
+
+def potentials_3d(osim_path: str | Path, coordinate_names, coordinates: np.ndarray, muscles: list[str]) -> Potentials3D:
+    """3D COM potentials at N postures given as full coordinate vectors (N, C) in
+    `coordinate_names` order (rad, m), e.g. `Result.coordinates`."""
+    try:
+        import opensim as osim
+    except ImportError:
+        raise InputError("the 3D check needs OpenSim: pip install opensim") from None
+    osim.Logger.setLevelString("error")
+    coordinates = np.atleast_2d(coordinates)
+    out = np.zeros((len(coordinates), 2, len(muscles)))
+    seconds = np.zeros(len(coordinates))
+    for i, q in enumerate(coordinates):
+        start = time.perf_counter()
+        out[i] = _one_posture(osim, str(osim_path), dict(zip(coordinate_names, q)), muscles)
+        seconds[i] = time.perf_counter() - start
+    return Potentials3D(list(muscles), out, seconds)
+
+
+def _set_pose(model, state, values: dict[str, float]) -> None:
+    cs = model.getCoordinateSet()
+    for name, v in values.items():
+        cs.get(name).setValue(state, float(v), False)
+    for left, right in MIRRORED.items():
+        if left in values or cs.contains(left):
+            cs.get(left).setValue(state, float(values[right]), False)
+    for k in range(cs.getSize()):
+        cs.get(k).setSpeedValue(state, 0.0)
+
+
+def _one_posture(osim, path: str, values: dict[str, float], muscles: list[str]) -> np.ndarray:
+    model = osim.Model(path)
+    model.setGravity(osim.Vec3(0, 0, 0))
+    state = model.initSystem()
+    _set_pose(model, state, values)
+    model.realizePosition(state)
+    ground = model.getGround()
+    feet = {side: model.getBodySet().get(f"calcn_{side}") for side in ("r", "l")}
+    where = {}
+    for side, b in feet.items():  # copies: the system (and its cache) is rebuilt below
+        x = b.getTransformInGround(state)
+        where[side] = osim.Transform(osim.Rotation(x.R()), osim.Vec3(x.p()))
+    for side, calcn in feet.items():  # weld each foot where it stands
+        model.addConstraint(osim.WeldConstraint(f"weld_{side}", ground, where[side], calcn, osim.Transform()))
+    state = model.initSystem()
+    _set_pose(model, state, values)
+    all_muscles = model.getMuscles()
+    for k in range(all_muscles.getSize()):
+        all_muscles.get(k).overrideActuation(state, True)
+    model.realizeVelocity(state)
+    result = np.zeros((2, len(muscles)))
+    for j, name in enumerate(muscles):
+        for k in range(all_muscles.getSize()):
+            all_muscles.get(k).setOverrideActuation(state, 0.0)
+        all_muscles.get(name).setOverrideActuation(state, 1.0)
+        model.realizeAcceleration(state)
+        a = model.calcMassCenterAcceleration(state)
+        result[:, j] = (a[0], a[1])
+    return result
