@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import os
 import statistics
+from pathlib import Path
 import time
 import tracemalloc
 
@@ -16,8 +17,9 @@ import numpy as np
 
 from .evaluation import evaluate
 from .grid import momentum_transfer_grid
-from .model import BUNDLED, load_model
+from .model import load_model
 from .muscles import MOMENT_ARM_COORDINATES
+from .opensim3d import opensim_model_path
 from .posture import INITIAL_POSTURE
 
 
@@ -28,19 +30,6 @@ def _median_ms(fn, repeats: int) -> float:
         fn()
         times.append(time.perf_counter() - t)
     return 1e3 * statistics.median(times)
-
-
-def _opensim_model_path(model) -> str | None:
-    from pathlib import Path
-
-    src = Path(model.source)
-    if src.suffix == ".osim":
-        return str(src)
-    shared = Path(__file__).resolve().parent.parent.parent / "shared" / "models"
-    for key, stem in BUNDLED.items():
-        if src.stem == key and (shared / f"{stem}.osim").exists():
-            return str(shared / f"{stem}.osim")
-    return None
 
 
 def opensim_moment_arms_ms(path: str, res, postures: np.ndarray) -> float:
@@ -88,18 +77,26 @@ def run(args) -> None:
     print(f"  one posture, everything recomputed (moment arms, M, potentials): {single:8.3f} ms  (target <= 1 ms)")
     print(f"  full grid, {len(grid)} postures:                                  {grid_ms:8.1f} ms  (target <= 100 ms)")
     print(f"  peak memory for the grid (tracemalloc):                          {peak / 2**20:8.1f} MiB")
+    from . import trial as tr
+
+    trials = [tr.SYNTHETIC_TRIAL, Path(__file__).resolve().parent.parent.parent / "shared" / "data" / "subject01_walk1_ik.mot"]
+    for path in trials:
+        if path.exists():
+            t = tr.read_trial(path)
+            ms = _median_ms(lambda: evaluate(model, t.postures, paths=False), 20)
+            print(f"  whole trial {path.name} ({len(t.time)} frames):".ljust(67) + f"{ms:8.2f} ms")
     try:
         import opensim  # noqa: F401
     except ImportError:
         print("  OpenSim: not installed (pip install opensim) - no side-by-side figure")
         return
-    path = _opensim_model_path(model)
+    path = opensim_model_path(model)
     if path is None:
         print("  OpenSim: the model's .osim file was not found - no side-by-side figure")
         return
     rng = np.random.default_rng(0)
     sample = rng.choice(len(grid), size=min(args.opensim_postures, len(grid)), replace=False)
-    per_posture = opensim_moment_arms_ms(path, res, res.coordinates[sample])
+    per_posture = opensim_moment_arms_ms(str(path), res, res.coordinates[sample])
     full = per_posture * len(grid)
     print(f"  OpenSim 4.6, same moment arms, per posture (median of {len(sample)}):   {per_posture:8.3f} ms")
     print(f"  OpenSim, full grid (per-posture median x {len(grid)}):             {full / 1e3:8.1f} s")

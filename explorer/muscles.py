@@ -124,7 +124,7 @@ def muscle_geometry(sk: Skeleton, ps: PathSet, poses: Poses, q: np.ndarray, wrt:
     active = active_points(ps, q)
     x = poses.transforms
     xb = x[:, ps.body]  # (N, P, 4, 4)
-    pts = np.einsum("npij,npj->npi", xb[..., :3, :3], local) + xb[..., :3, 3]
+    pts = (xb[..., :3, :3] @ local[..., None])[..., 0] + xb[..., :3, 3]
     if ps.conditional:
         src = _source(ps, active)
         rows = np.arange(n)[:, None]
@@ -150,15 +150,16 @@ def muscle_geometry(sk: Skeleton, ps: PathSet, poses: Poses, q: np.ndarray, wrt:
     arms_per_point = np.zeros((n, len(ps.body), k_count))
     if k_count:
         moment = cross(pts, force)  # (N, P, 3) about the ground origin
-        arms_per_point = np.einsum("npi,nki->npk", moment, poses.angular) + np.einsum("npi,nki->npk", force, poses.linear)
+        # r_k = sum_i w_k . (p_i x F_i) + v_k . F_i, before masking by the bodies q_k moves
+        arms_per_point = moment @ poses.angular.transpose(0, 2, 1) + force @ poses.linear.transpose(0, 2, 1)
         arms_per_point *= poses.moves[body]
         for (slot, c), d in dlocal.items():
             name = sk.coordinate_names[c]
             if name not in wrt:
                 continue
             users = (src == slot) if src is not None else np.eye(len(ps.body), dtype=bool)[slot][None].repeat(n, 0)
-            dp = np.einsum("nij,nj->ni", x[:, ps.body[slot], :3, :3], d)  # moving point's own motion
-            arms_per_point[:, :, wrt.index(name)] += users * np.einsum("npi,ni->np", force, dp)
+            dp = (x[:, ps.body[slot], :3, :3] @ d[..., None])  # (N, 3, 1): the moving point's own motion
+            arms_per_point[:, :, wrt.index(name)] += users * (force @ dp)[..., 0]
     moment_arms = np.add.reduceat(arms_per_point, ps.start, axis=1)
     return MuscleGeometry(pts, active, lengths, moment_arms)
 

@@ -152,8 +152,10 @@ def mass_matrix(pm: PlanarModel) -> np.ndarray:
     """Eq. 5: M = sum_i m_i Jv_i^T Jv_i + Jw_i^T I_i Jw_i, (N, n, n)."""
     jv = link_com_jacobians(pm)
     jw = link_angular_jacobians(pm)
-    translational = np.einsum("i,niaj,niak->njk", pm.link_mass, jv, jv)
-    rotational = np.einsum("ni,ij,ik->njk", pm.link_inertia, jw, jw)
+    n, _, _, dof = jv.shape
+    weighted = (jv * np.sqrt(pm.link_mass)[:, None, None]).reshape(n, 8, dof)  # sqrt(m_i) Jv_i, stacked
+    translational = weighted.transpose(0, 2, 1) @ weighted
+    rotational = (jw.T * pm.link_inertia[:, None, :]) @ jw  # sum_i I_i Jw_i^T Jw_i
     return translational + rotational
 
 
