@@ -8,7 +8,7 @@ import explorer
 from explorer import kinematics, muscles
 from explorer.errors import ModelError
 
-from .conftest import OSIM, opensim_or_skip, random_postures, shared_osim
+from .conftest import opensim_or_skip, random_postures, shared_osim
 from .synthetic import model_xml
 
 
