@@ -253,7 +253,9 @@ class Panel:
             self.bar_img.image = figures.to_rgba(self._figure("bars", res, grid))
             self.table.content = value_table(res)
         lim = grid.limits[q.key] * q.scale
-        self.legend_img.image = figures.to_rgba(figures.colorbar_strip(lim, q.unit, q.label, 4.0))
+        if self._rasters.get("legend") != (lim, q.label):
+            self._rasters["legend"] = (lim, q.label)
+            self.legend_img.image = figures.to_rgba(figures.colorbar_strip(lim, q.unit, q.label, 4.0))
         self.legend.content = (f"Muscle colour: **{q.label}** at this posture, symmetric scale \u00b1{lim:.3g} "
                                f"{q.unit} (98th percentile over the valid grid; beyond it saturates). Red +, blue \u2212. white spheres: joints; "
                                f"green: segment COMs; orange: whole-body COM; purple arrow: COM acceleration "

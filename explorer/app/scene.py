@@ -16,20 +16,43 @@ JOINT_COLOR = (250, 250, 250)
 COM_COLOR = (20, 160, 60)
 BODY_COM_COLOR = (230, 150, 0)
 PLANE_Z = 0.2  # the 4-link model is drawn in this sagittal plane, in front of the right leg (camera at +Z)
-CAMERA_DISTANCE = 2.4
+CAMERA_DISTANCE = 2.7
 CAMERA_FOV = np.radians(40.0)
 
 
+def decimate(vertices, faces, cell):
+    """Vertex-clustering simplification (display only): vertices snapped to a `cell`-metre grid are merged,
+    collapsed triangles dropped. Software WebGL draws the big torso mesh several times faster."""
+    key = np.floor(vertices / cell).astype(np.int64)
+    _, first, inv = np.unique(key, axis=0, return_index=True, return_inverse=True)
+    inv = inv.reshape(-1)
+    sums = np.zeros((len(first), 3))
+    np.add.at(sums, inv, vertices)
+    verts = sums / np.bincount(inv)[:, None]
+    f = inv[faces]
+    keep = (f[:, 0] != f[:, 1]) & (f[:, 1] != f[:, 2]) & (f[:, 0] != f[:, 2])
+    f = np.unique(np.sort(f[keep], axis=1), axis=0, return_index=True)[1]
+    return verts, inv[faces][keep][np.sort(f)]
+
+
+DECIMATE_ABOVE = 2500  # vertices
+DECIMATE_CELL = 0.012  # m
+
+
 def merged_body_meshes(model, body):
-    """All meshes of one body as one (vertices, faces) pair, body frame; None if it has none."""
+    """All meshes of one body as one (vertices, faces) pair, body frame; None if it has none. Large meshes
+    are simplified for display (the core's meshes are untouched)."""
     ms = body_meshes(model, body)
     if not ms:
         return None
     verts, faces, off = [], [], 0
     for m in ms:
-        verts.append(m.vertices)
-        faces.append(m.faces + off)
-        off += len(m.vertices)
+        v, f = m.vertices, m.faces
+        if len(v) > DECIMATE_ABOVE:
+            v, f = decimate(v, f, DECIMATE_CELL)
+        verts.append(v)
+        faces.append(f + off)
+        off += len(v)
     return np.concatenate(verts).astype(np.float32), np.concatenate(faces).astype(np.uint32)
 
 
@@ -38,7 +61,7 @@ def framing(res):
     pts = np.concatenate([res.planar.joints[0], res.planar.link_com[0], [res.planar.toe[0], res.planar.heel[0]]])
     lo, hi = pts.min(axis=0), pts.max(axis=0)
     c = (lo + hi) / 2
-    c[1] = max(c[1], 0.55)
+    c[1] = 0.75  # floor to head top (~1.5 m) when seated
     # shift the target right so the body sits in the part of the canvas the GUI panel does not cover
     look = np.array([c[0] + 0.25, c[1], 0.08])
     return look, look + np.array([0.0, 0.0, CAMERA_DISTANCE])
@@ -63,13 +86,18 @@ class Scene:
         z = np.zeros((1, 2, 3))
         self.floor = s.add_line_segments("/floor", np.array([[[-1.2, 0, PLANE_Z], [0.6, 0, PLANE_Z]]]),
                                          (90, 90, 90), thickness=0.012)
-        self.links = s.add_line_segments("/model/links", np.repeat(z, 4, 0), LINK_COLOR, thickness=0.022)
+        self.links = s.add_line_segments("/model/links", np.repeat(z, 4, 0), LINK_COLOR, thickness=0.015)
         self.joints = [s.add_icosphere(f"/model/joint{j}", radius=0.022, color=JOINT_COLOR, subdivisions=2)
                        for j in range(4)]
         self.coms = [s.add_icosphere(f"/model/com{j}", radius=0.018, color=COM_COLOR, subdivisions=2)
                      for j in range(4)]
         self.body_com = s.add_icosphere("/model/body_com", radius=0.032, color=BODY_COM_COLOR, subdivisions=3)
+        # Each muscle is drawn over a slightly thicker dark edge, set just behind it (away from the +Z camera),
+        # so that near-zero (white) muscles stay visible on the white background.
+        self.muscle_edges = s.add_line_segments("/muscles/edges", np.zeros((1, 2, 3)), (70, 70, 70), thickness=0.017)
         self.muscles = s.add_line_segments("/muscles/all", np.zeros((1, 2, 3)), (128, 128, 128), thickness=0.012)
+        self.highlight_edge = s.add_line_segments("/muscles/selected_edge", np.zeros((1, 2, 3)), (0, 0, 0),
+                                                  thickness=0.032)
         self.highlight = s.add_line_segments("/muscles/selected", np.zeros((1, 2, 3)), (0, 0, 0), thickness=0.02)
         self.arrow = s.add_line_segments("/model/arrow", np.zeros((3, 2, 3)), (120, 0, 160), thickness=0.012)
         self.label = s.add_label("/muscles/label", "", position=(0, 0, 0))
@@ -80,8 +108,10 @@ class Scene:
 
     def set_presentation(self, on: bool):
         self.thick = 1.8 if on else 1.0
-        self.links.thickness = 0.022 * self.thick
+        self.links.thickness = 0.015 * self.thick
         self.muscles.thickness = 0.012 * self.thick
+        self.muscle_edges.thickness = 0.017 * self.thick
+        self.highlight_edge.thickness = 0.032 * self.thick
         self.highlight.thickness = 0.02 * self.thick
         self.floor.thickness = 0.012 * self.thick
 
@@ -116,18 +146,23 @@ class Scene:
                 cols.append(np.repeat(rgb[m][None], len(sg), 0))
                 if name == selected:
                     sel = (sg, rgb[m], p)
-            self.muscles.points = np.concatenate(segs).astype(np.float32)
+            allseg = np.concatenate(segs).astype(np.float32)
+            self.muscles.points = allseg
+            self.muscle_edges.points = allseg + np.array([0, 0, -0.004], np.float32)
             c = np.concatenate(cols)
             self.muscles.colors = np.stack([c, c], axis=1)
             if sel is not None:
                 self.highlight.points = sel[0].astype(np.float32)
                 self.highlight.colors = np.asarray(sel[1])
                 self.highlight.visible = True
+                self.highlight_edge.points = (sel[0] + np.array([0, 0, -0.005])).astype(np.float32)
+                self.highlight_edge.visible = True
                 mid = sel[2][len(sel[2]) // 2]
                 self.label.position = (mid[0] + 0.03, mid[1], mid[2] + 0.05)
                 self.label.text = selected
             else:
                 self.highlight.visible = False
+                self.highlight_edge.visible = False
                 self.label.text = ""
             if arrow_on and selected in res.muscles:
                 m = res.muscles.index(selected)

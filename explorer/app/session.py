@@ -19,7 +19,7 @@ from . import exporting, figures
 from .cache import Cache
 from .colors import QUANTITIES
 from .panel import Panel
-from .scene import Scene, framing
+from .scene import CAMERA_FOV, Scene, framing
 
 log = logging.getLogger("explorer.app")
 
@@ -32,6 +32,7 @@ PRESETS = {
     "Knee OA": (-10.0, 90.0, -120.0, -30.0),
 }
 DEFAULT = PRESETS["Initial (paper)"]
+PANEL_DEBOUNCE_S = 0.12
 
 
 class Session:
@@ -51,12 +52,15 @@ class Session:
         self._panel_req = threading.Event()
         self._panel_full = True  # next panel refresh also re-renders rasters
         self.grid = None
+        # shadows cost most of a software-WebGL frame and add nothing to a sagittal view
+        client.scene.configure_default_lights(True, cast_shadow=False)
         self.scene = Scene(client, cache.model, cache.meshes, self.res.bodies)
         self.panel = Panel(self)
         look, pos = framing(self.res)
         client.camera.up_direction = (0.0, 1.0, 0.0)
         client.camera.position = pos
         client.camera.look_at = look
+        client.camera.fov = CAMERA_FOV
         self.update()
         self._worker = threading.Thread(target=self._panel_loop, daemon=True, name=f"panel-{client.client_id}")
         self._worker.start()
@@ -124,7 +128,11 @@ class Session:
         while not self.closed:
             if not self._panel_req.wait(timeout=0.5):
                 continue
-            self._panel_req.clear()
+            # debounce: let a burst of slider moves (and their scene updates) through first
+            while True:
+                self._panel_req.clear()
+                if self._panel_req.wait(timeout=PANEL_DEBOUNCE_S) is False or self.closed:
+                    break
             full, self._panel_full = self._panel_full, False
             self.guarded("Side panel update", self._refresh_panel, full)
 

@@ -1,0 +1,124 @@
+#!/usr/bin/env python
+"""GUI latency benchmark, in a real (headless) browser on loopback.
+
+Reports
+  1. server-side time per posture update (evaluate one posture + scene + live text), from the app's own timer;
+  2. browser input -> updated page: a key press on a slider thumb until the derived-angle text has changed
+     and the next animation frame has been drawn (scene messages precede the text in each update);
+  3. the same latency for one tab while K-1 other tabs are connected and all being updated at ~10 Hz each.
+
+    python scripts/bench_gui.py [--presses 60] [--clients 10]
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+import tempfile
+import threading
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "tests" / "e2e"))
+
+from conftest import CHROMIUM, CHROMIUM_ARGS, free_port  # noqa: E402
+
+import explorer  # noqa: E402
+from explorer.app.server import App  # noqa: E402
+
+TEXT_JS = "() => { const m = document.body.innerText.match(/^ankle\\s+(-?\\d+)/m); return m ? m[1] : null; }"
+
+
+def stats(xs, unit="ms", scale=1e3):
+    xs = sorted(x * scale for x in xs)
+    if not xs:
+        return "n/a"
+    p95 = xs[min(len(xs) - 1, int(0.95 * len(xs)))]
+    return f"median {statistics.median(xs):.1f} {unit}, p95 {p95:.1f} {unit}, max {xs[-1]:.1f} {unit} (n={len(xs)})"
+
+
+def open_page(ctx, url, w=1280, h=800):
+    pg = ctx.new_page()
+    pg.set_viewport_size({"width": w, "height": h})
+    pg.goto(url)
+    pg.wait_for_selector("[role=slider]", timeout=60000)
+    pg.wait_for_function("() => document.body.innerText.includes('foot position')", timeout=60000)
+    return pg
+
+
+def drive(page, presses, slider=0):
+    """Key presses on theta1 (its ankle angle = -theta1 changes each time); returns latencies (s)."""
+    thumb = page.locator("[role=slider]").nth(slider)
+    thumb.focus()
+    out = []
+    for k in range(presses):
+        before = page.evaluate(TEXT_JS)
+        key = "ArrowLeft" if k % 2 == 0 else "ArrowRight"
+        t0 = time.perf_counter()
+        page.keyboard.press(key)
+        page.wait_for_function(f"(b) => ({TEXT_JS})() !== b", arg=before, polling="raf", timeout=10000)
+        page.evaluate("() => new Promise(r => requestAnimationFrame(() => r()))")
+        out.append(time.perf_counter() - t0)
+    return out
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--presses", type=int, default=60)
+    ap.add_argument("--clients", type=int, default=10)
+    a = ap.parse_args()
+    from playwright.sync_api import sync_playwright
+
+    port = free_port()
+    app = App(explorer.load_model(), port=port, exports_dir=tempfile.mkdtemp())
+    app.cache.grid(explorer.Options())
+    url = f"http://127.0.0.1:{port}/"
+    with sync_playwright() as pw, tempfile.TemporaryDirectory() as prof:
+        ctx = pw.chromium.launch_persistent_context(prof, executable_path=CHROMIUM, args=CHROMIUM_ARGS, headless=True)
+        page = open_page(ctx, url)
+        time.sleep(2)
+        drive(page, 5)  # warm up
+        app.timing.clear()
+        lat1 = drive(page, a.presses)
+        server1 = list(app.timing)
+        print(f"1 client, {a.presses} slider key presses")
+        print(f"  server-side update : {stats(server1)}")
+        print(f"  input -> page      : {stats(lat1)}")
+
+        others = [open_page(ctx, url, 480, 360) for _ in range(a.clients - 1)]
+        time.sleep(3)
+        stop = threading.Event()
+        sessions = [s for s in list(app.sessions.values()) if s.client.client_id != min(app.sessions)]
+
+        def churn(s, phase):
+            k = phase
+            while not stop.is_set():
+                k += 1
+                s.guarded("bench", s.set_posture, [-20 + (k % 20), 90, -100, -10])
+                time.sleep(0.1)
+
+        ths = [threading.Thread(target=churn, args=(s, i), daemon=True) for i, s in enumerate(sessions)]
+        for t in ths:
+            t.start()
+        time.sleep(1)
+        app.timing.clear()
+        latk = drive(page, a.presses)
+        serverk = list(app.timing)
+        stop.set()
+        for t in ths:
+            t.join()
+        print(f"{a.clients} clients connected, the {a.clients - 1} others each updated at ~10 Hz")
+        print(f"  server-side update : {stats(serverk)}  (all clients' updates)")
+        print(f"  input -> page      : {stats(latk)}")
+        for p in others:
+            p.close()
+        page.close()
+        ctx.close()
+    app.server.stop()
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,97 @@
+"""End-to-end fixtures: launch.py in a subprocess on a free port, headless Debian Chromium via Playwright."""
+
+from __future__ import annotations
+
+import os
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+import urllib.request
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+CHROMIUM = "/usr/bin/chromium"
+CHROMIUM_ARGS = ["--use-angle=swiftshader", "--enable-unsafe-swiftshader", "--headless", "--no-sandbox",
+                 "--disable-gpu", "--disable-quic", "--no-first-run", "--disable-background-networking",
+                 "--disable-component-update", "--disable-sync"]
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def start_server(tmp: Path, *extra, port=None):
+    port = port or free_port()
+    log = open(tmp / "server.log", "w")
+    p = subprocess.Popen([sys.executable, str(ROOT / "launch.py"), "--port", str(port), "--exports",
+                          str(tmp / "exports"), *extra], cwd=tmp, stdout=log, stderr=subprocess.STDOUT)
+    url = f"http://127.0.0.1:{port}/"
+    deadline = time.time() + 30
+    while time.time() < deadline:
+        if p.poll() is not None:
+            raise RuntimeError(f"launch.py exited {p.returncode}: {(tmp / 'server.log').read_text()[-2000:]}")
+        try:
+            urllib.request.urlopen(url, timeout=1).read(100)
+            return p, url, port
+        except OSError:
+            time.sleep(0.2)
+    p.kill()
+    raise RuntimeError("launch.py did not serve within 30 s")
+
+
+@pytest.fixture(scope="session")
+def server(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("server")
+    p, url, port = start_server(tmp)
+    yield {"url": url, "port": port, "dir": tmp, "proc": p}
+    p.terminate()
+    try:
+        p.wait(10)
+    except subprocess.TimeoutExpired:
+        p.kill()
+
+
+@pytest.fixture(scope="session")
+def browser_context():
+    if not os.path.exists(CHROMIUM):
+        pytest.skip(f"{CHROMIUM} not installed (Debian chromium is needed for the end-to-end tests)")
+    try:
+        from playwright.sync_api import sync_playwright
+    except ImportError:
+        pytest.skip("playwright (python package) not installed")
+    with sync_playwright() as pw, tempfile.TemporaryDirectory() as profile:
+        ctx = pw.chromium.launch_persistent_context(profile, executable_path=CHROMIUM, args=CHROMIUM_ARGS,
+                                                    headless=True, viewport={"width": 1440, "height": 900},
+                                                    accept_downloads=True)
+        yield ctx
+        ctx.close()
+
+
+def open_page(ctx, url):
+    page = ctx.new_page()
+    page.goto(url)
+    page.wait_for_selector("canvas", timeout=30000)
+    page.wait_for_selector("[role=slider]", timeout=30000)
+    # the side panel is drawn once the posture grid exists
+    page.wait_for_function("() => document.body.innerText.includes('foot position')", timeout=30000)
+    wait_for_images(page)
+    return page
+
+
+def wait_for_images(page, timeout=30000):
+    page.wait_for_function(
+        "() => Array.from(document.querySelectorAll('img')).filter(i => i.naturalHeight > 100).length >= 2",
+        timeout=timeout)
+
+
+@pytest.fixture()
+def page(browser_context, server):
+    pg = open_page(browser_context, server["url"])
+    yield pg
+    pg.close()

@@ -1,0 +1,56 @@
+"""What the page shows: slider values, the derived-angle table, images and the canvas."""
+
+from __future__ import annotations
+
+import io
+import re
+
+import numpy as np
+from PIL import Image
+
+SLIDERS = ("\u03b81", "\u03b82", "\u03b83", "Pelvic tilt")
+
+
+def slider_values(page):
+    return [float(v) for v in page.eval_on_selector_all("[role=slider]", "els => els.map(e => e.getAttribute('aria-valuenow'))")]
+
+
+def press_slider(page, index, key, times=1):
+    thumb = page.locator("[role=slider]").nth(index)
+    thumb.focus()
+    for _ in range(times):
+        thumb.press(key)
+
+
+def derived_angles(page) -> dict:
+    """{'ankle': deg, 'knee': ..., 'hip': ..., 'lumbar': ..., 'pelvic tilt': ...} from the live table."""
+    text = page.inner_text("body")
+    out = {}
+    for name in ("ankle", "knee", "hip", "lumbar", "pelvic tilt"):
+        m = re.search(rf"^{name}\s+(-?\d+)\u00b0", text, re.M)
+        if m:
+            out[name] = float(m.group(1))
+    m = re.search(r"^foot position\s+([+-]?\d+\.\d+)", text, re.M)
+    if m:
+        out["foot position"] = float(m.group(1))
+    return out
+
+
+def canvas_png(page) -> np.ndarray:
+    return np.asarray(Image.open(io.BytesIO(page.locator("canvas").first.screenshot())).convert("RGB")).astype(int)
+
+
+def image_srcs(page):
+    return page.eval_on_selector_all("img", "els => els.filter(i => i.naturalHeight > 100).map(i => i.src)")
+
+
+def wait_change(page, fn, before, timeout=10.0):
+    import time
+
+    t = time.time()
+    while time.time() - t < timeout:
+        now = fn(page)
+        if now != before:
+            return now
+        page.wait_for_timeout(50)
+    return fn(page)
