@@ -1,7 +1,7 @@
 #!/usr/bin/env python
 """Start the sit-to-stand posture explorer in the browser.
 
-    python launch.py [--host 127.0.0.1] [--port 8080] [--model PATH|NAME] [--exports DIR]
+    python launch.py [--host 127.0.0.1] [--port 8080] [--model PATH|NAME] [--exports DIR] [--trial PATH [--grf PATH]]
 """
 
 from __future__ import annotations
@@ -18,6 +18,10 @@ def main(argv=None) -> int:
     ap.add_argument("--port", type=int, default=8080, help="port (default 8080); exits if it is taken")
     ap.add_argument("--model", default=None, help="bundled model name (gait2354, gait2392) or an .osim path")
     ap.add_argument("--exports", default="exports", help="folder for exported files (default ./exports)")
+    ap.add_argument("--trial", default=None, help="initial trial (.mot/.sto OpenSim coordinates or .csv of sagittal "
+                    "angles); default: the bundled synthetic sit-to-stand")
+    ap.add_argument("--grf", default=None, help="ground reaction forces (.mot) marking the right foot's stance "
+                    "(default: a *_grf.mot beside an *_ik.mot trial)")
     ap.add_argument("--log-level", default="INFO")
     a = ap.parse_args(argv)
     logging.basicConfig(level=getattr(logging, a.log_level.upper(), logging.INFO),
@@ -34,8 +38,18 @@ def main(argv=None) -> int:
     except (explorer.ModelError, explorer.InputError, OSError) as e:
         print(f"error: --model {a.model}: {str(e).splitlines()[0] if str(e) else type(e).__name__}", file=sys.stderr)
         return 2
+    if a.trial or a.grf:
+        from explorer import trial as trials
+
+        try:
+            t = trials.read_trial(a.trial or trials.SYNTHETIC_TRIAL)
+            if a.grf:
+                trials.right_foot_stance(a.grf, t.time)
+        except (explorer.InputError, OSError) as e:
+            print(f"error: --trial/--grf: {str(e).splitlines()[0] if str(e) else type(e).__name__}", file=sys.stderr)
+            return 2
     try:
-        app = App(model, host=a.host, port=a.port, exports_dir=a.exports)
+        app = App(model, host=a.host, port=a.port, exports_dir=a.exports, trial=a.trial, grf=a.grf)
     except PortInUse as e:
         print(f"error: {e}", file=sys.stderr)
         return 1

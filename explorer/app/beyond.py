@@ -406,7 +406,7 @@ class Beyond:
         t = self.trial
         times = np.asarray(t.time, float)
         start_frame = 0 if self.frame >= len(times) - 1 else self.frame
-        wall0 = time.perf_counter()
+        wall0 = began = time.perf_counter()
         shown = 0
         try:
             while self.playing and not self.s.closed and self.trial is t:
@@ -425,7 +425,7 @@ class Beyond:
                 nxt = times[min(f + 1, len(times) - 1)] - times[start_frame]
                 time.sleep(max(0.002, min(0.05, nxt - (time.perf_counter() - wall0))))
         finally:
-            secs = time.perf_counter() - wall0
+            secs = time.perf_counter() - began
             self.play_stats = (shown, secs)
             if secs > 0.5:
                 log.info("client %s: playback %d frames in %.2f s (%.1f frames/s)", self.client.client_id, shown,
@@ -540,7 +540,7 @@ class Beyond:
             msg = str(err).splitlines()[0] if str(err) else type(err).__name__
             log.info("client %s: model upload %s rejected: %s", self.client.client_id, f.name, msg)
             self.client.add_notification("Model not loaded", msg, color="red", auto_close_seconds=12.0)
-            self.model_info.content = f"**{f.name} was not loaded:** {msg}\n\nStill using **{self.model.name}**."
+            self.model_info.content = f"**{f.name} was not loaded:** {msg}\n\nStill using **{Path(self.model.source).stem}**."
             return
         label = f"{Path(f.name).stem} (uploaded)"
         self.uploaded[label] = model
@@ -602,7 +602,7 @@ class Beyond:
     def _show_model_info(self, missing=()):
         m = self.model
         n = len(explorer.right_side_muscles(m))
-        txt = f"Model **{m.name}** ({n} right-side muscles), from `{Path(m.source).name}`."
+        txt = f"Model **{Path(m.source).stem}** ({m.name}, {n} right-side muscles), from `{Path(m.source).name}`."
         if missing:
             txt += f" No bone meshes for {', '.join(missing)}: drawn without them."
         self.model_info.content = txt + (" Sum muscle groups: capacities are summed over a group, potentials "

@@ -30,8 +30,10 @@ def _check_port(host: str, port: int):
 
 
 class App:
-    def __init__(self, model, host="127.0.0.1", port=8080, exports_dir="exports", prewarm=True):
+    def __init__(self, model, host="127.0.0.1", port=8080, exports_dir="exports", prewarm=True, trial=None,
+                 grf=None):
         self.model = model
+        self.trial, self.grf = trial, grf  # --trial / --grf: each tab's initial trial (default: the synthetic one)
         self.cache = Cache(model)
         self.exports_dir = Path(exports_dir)
         self.sessions: dict[int, Session] = {}
@@ -60,6 +62,9 @@ class App:
     def _connect(self, client: viser.ClientHandle):
         try:
             self.sessions[client.client_id] = Session(client, self.cache, self.exports_dir, self.timing)
+            from .beyond import attach
+
+            attach(self.sessions[client.client_id], self.trial, self.grf)
             log.info("client %d connected (%d open)", client.client_id, len(self.sessions))
         except Exception as e:  # noqa: BLE001
             log.exception("client %d: setup failed", client.client_id)

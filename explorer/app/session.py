@@ -43,6 +43,7 @@ class Session:
         self.timing = timing if timing is not None else []
         self.lock = threading.RLock()
         self.posture = list(DEFAULT)
+        self.theta0 = 0.0  # foot angle (deg): 0 from the sliders, a trial frame's own value during playback
         self.options = explorer.Options()
         self.res = explorer.evaluate(cache.model, [self.posture], options=self.options)
         self.muscles = list(self.res.muscles)
@@ -99,7 +100,7 @@ class Session:
         """Re-evaluate the one current posture and redraw the scene and the live text (synchronous, fast)."""
         t0 = time.perf_counter()
         with self.lock:
-            res = explorer.evaluate(self.cache.model, [self.posture], options=self.options)
+            res = explorer.evaluate(self.cache.model, [[self.theta0, *self.posture]], options=self.options)
             self.res = res
             q = QUANTITIES[self.quantity]
             vals = q.of(res)[0]

@@ -1,0 +1,219 @@
+"""End to end, beyond the paper: trials, capacity, what-if A/B and search, the user's model, 3D check."""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import time
+
+import numpy as np
+import pytest
+
+from conftest import open_page, start_server
+from helpers import derived_angles, slider_values, wait_change
+
+WALK_IK = "/work/shared/data/subject01_walk1_ik.mot"
+
+
+def body(page):
+    return page.inner_text("body")
+
+
+def wait_text(page, text, timeout=15000):
+    page.wait_for_function("t => document.body.innerText.includes(t)", arg=text, timeout=timeout)
+
+
+def fig4_src(page):
+    """The Figure-4 image (4.6 x 4.4 in at 100 dpi: the only 460 x 440 image)."""
+    srcs = page.eval_on_selector_all(
+        "img", "els => els.filter(i => i.naturalWidth === 460 && i.naturalHeight === 440).map(i => i.src)")
+    assert len(srcs) == 1, f"{len(srcs)} Figure-4 images"
+    return srcs[0]
+
+
+def frame_no(page):
+    m = re.search(r"frame (\d+)/(\d+)", body(page))
+    return int(m.group(1)), int(m.group(2))
+
+
+def open_folder(page, name):
+    page.get_by_text(name, exact=True).first.click()
+    page.wait_for_timeout(400)
+
+
+def upload(page, button, path):
+    with page.expect_file_chooser() as fc:
+        page.get_by_role("button", name=button).first.click()
+    fc.value.set_files(str(path))
+
+
+def test_trial_timeline_moves_body_and_figure4_marker(page):
+    assert "synthetic_sit_to_stand" in body(page) and "synthetic" in body(page)
+    assert frame_no(page) == (1, 79)
+    wait_text(page, "momentum transfer")
+    angles0, fig0 = derived_angles(page), fig4_src(page)
+    frame = page.locator("[role=slider][aria-valuemax='78']")
+    frame.focus()
+    for _ in range(30):
+        frame.press("ArrowRight")
+    page.wait_for_function("() => document.body.innerText.includes('frame 31/79')", timeout=10000)
+    angles = wait_change(page, derived_angles, angles0)
+    assert angles != angles0, "the body did not follow the timeline"
+    fig1 = wait_change(page, fig4_src, fig0)
+    assert fig1 != fig0, "the Figure-4 current-frame marker did not move"
+    # the sliders show the trial's posture at that frame
+    assert slider_values(page)[:4] != [0.0, 90.0, -90.0, 0.0]
+
+
+def test_play_and_pause(page):
+    start = frame_no(page)[0]
+    page.get_by_role("button", name="Play", exact=True).click()
+    page.get_by_role("button", name="Pause", exact=True).wait_for(timeout=5000)
+    page.wait_for_timeout(800)
+    f1 = frame_no(page)[0]
+    assert f1 != start, "playback did not advance"
+    page.get_by_role("button", name="Pause", exact=True).click()
+    page.get_by_role("button", name="Play", exact=True).wait_for(timeout=5000)
+    page.wait_for_timeout(300)
+    f2 = frame_no(page)[0]
+    page.wait_for_timeout(700)
+    assert frame_no(page)[0] == f2, "playback did not pause"
+    wait_text(page, "frames/s")
+    fps = float(re.search(r"last playback (\d+) frames/s", body(page)).group(1))
+    assert fps >= 5, f"playback at {fps} frames/s"
+
+
+def test_trial_upload_with_theta0(page, tmp_path):
+    upload(page, "Load trial (.mot/.sto/.csv)", WALK_IK)
+    wait_text(page, "subject01_walk1_ik", timeout=20000)
+    wait_text(page, "No phase marked")  # an uploaded IK file alone has no stance
+    upload(page, "Stance from GRF (.mot)", WALK_IK.replace("_ik", "_grf"))
+    wait_text(page, "Shaded red: stance", timeout=20000)
+    frame = page.locator("[role=slider][aria-valuemax='72']")
+    frame.focus()
+    frame.press("ArrowRight")
+    wait_text(page, "frame 2/73")
+    m = re.search(r"\u03b80 = ([+-]\d+\.\d)\u00b0", body(page))
+    assert m and abs(float(m.group(1))) > 5, "theta0 of the walking trial should be far from 0"
+    # the derived OpenSim angles are the file's own (frame 2), theta0 included
+    rows = [ln.split() for ln in open(WALK_IK).read().split("endheader")[1].strip().splitlines()]
+    cols, row = rows[0], [float(x) for x in rows[2]]
+    page.wait_for_timeout(500)
+    angles = derived_angles(page)
+    for name, col in (("ankle", "ankle_angle_r"), ("knee", "knee_angle_r"), ("hip", "hip_flexion_r")):
+        assert abs(angles[name] - row[cols.index(col)]) <= 1.0, (name, angles[name], row[cols.index(col)])
+
+
+def test_launch_trial_flag_marks_stance(tmp_path, browser_context):
+    p, url, _ = start_server(tmp_path, "--trial", WALK_IK)
+    try:
+        pg = open_page(browser_context, url)
+        wait_text(pg, "subject01_walk1_ik")
+        wait_text(pg, "Shaded red: stance")
+        pg.close()
+    finally:
+        p.terminate()
+        try:
+            p.wait(10)
+        except subprocess.TimeoutExpired:
+            p.kill()
+
+
+def _cap_top(page):
+    return float(re.search(r"Highest upward acceleration ([\d.]+) m/s", body(page)).group(1))
+
+
+def test_strength_changes_capacity(page):
+    open_folder(page, "Capacity & strength")
+    wait_text(page, "Highest upward acceleration")
+    top0 = _cap_top(page)
+    imgs0 = page.eval_on_selector_all("img", "els => els.map(i => i.src)")
+    s = page.locator("[role=slider][aria-valuemin='-100']")
+    s.focus()
+    for _ in range(8):
+        s.press("ArrowLeft")
+    wait_text(page, "quadriceps -40%")
+    page.wait_for_function("t => !document.body.innerText.includes(t)",
+                           arg=f"Highest upward acceleration {top0:.1f} m/s", timeout=10000)
+    assert _cap_top(page) < top0, "weaker quadriceps should lower the highest upward acceleration"
+    imgs = wait_change(page, lambda p: p.eval_on_selector_all("img", "els => els.map(i => i.src)"), imgs0)
+    assert imgs != imgs0, "capacity bars did not change"
+
+
+def _compare_numbers(page):
+    text = body(page)
+    i = text.find("\u0394 capacity")
+    assert i >= 0, "no compare table"
+    return [float(x) for x in re.findall(r"[+-]\d+\.\d+", text[i:text.find("Support potential in", i)])]
+
+
+def test_pin_a_and_compare(page):
+    open_folder(page, "What-if: A/B and search")
+    page.get_by_role("button", name="Pin as A").click()
+    wait_text(page, "\u0394 capacity")
+    from helpers import press_slider
+
+    before = slider_values(page)
+    press_slider(page, 3, "ArrowLeft", times=10)  # pelvic tilt -10
+    wait_change(page, slider_values, before)
+    deadline = time.time() + 10
+    while time.time() < deadline:
+        nums = _compare_numbers(page)
+        if nums and np.abs(nums).max() > 0:
+            break
+        page.wait_for_timeout(200)
+    assert nums and np.abs(nums).max() > 0, "the compare table shows no change"
+
+
+def test_search_and_jump(page):
+    open_folder(page, "What-if: A/B and search")
+    page.get_by_role("button", name="Search postures").click()
+    wait_text(page, "Top 10:", timeout=30000)
+    m = re.search(r"^1\s+(-?\d+)\s+(-?\d+)\s+(-?\d+)\s+(-?\d+)\s+[\d.]+$", body(page), re.M)
+    assert m, "no first result in the table"
+    best = [float(x) for x in m.groups()]
+    before = slider_values(page)
+    page.get_by_role("button", name="Jump to result").click()
+    after = wait_change(page, slider_values, before)
+    assert after[:4] == best, (after[:4], best)
+
+
+def test_broken_model_upload_keeps_model(page, tmp_path):
+    bad = tmp_path / "broken.osim"
+    bad.write_text("<OpenSimDocument Version='40000'><Model name='broken'><BodySet><objects>")
+    open_folder(page, "Model & groups")
+    wait_text(page, "Model gait2354 (")
+    upload(page, "Upload .osim", bad)
+    wait_text(page, "Model not loaded")
+    wait_text(page, "broken.osim was not loaded")
+    text = body(page)
+    assert "Still using gait2354" in text
+    note = text[text.find("Model not loaded"):].splitlines()
+    assert len([ln for ln in note[1:2] if ln.strip()]) == 1  # one line of error under the title
+    # the page still works
+    before = derived_angles(page)
+    from helpers import press_slider
+
+    press_slider(page, 1, "ArrowRight", times=3)
+    assert wait_change(page, derived_angles, before) != before
+
+
+def test_gait2392_model_choice(page):
+    open_folder(page, "Model & groups")
+    wait_text(page, "Model gait2354 (")
+    # viser dropdowns are Mantine selects: click the one showing the current model, then the option
+    page.get_by_text("gait2354 (default)", exact=True).first.click()
+    page.get_by_role("option", name="gait2392").click()
+    wait_text(page, "Model gait2392 (", timeout=30000)
+    wait_text(page, "foot position")
+
+
+def test_3d_check(page):
+    pytest.importorskip("opensim")
+    open_folder(page, "3D check")
+    page.get_by_role("button", name="Check against 3D OpenSim").click()
+    wait_text(page, "OpenSim took", timeout=60000)
+    text = body(page)
+    assert "2D welded" in text and "bilateral" in text
+    secs = float(re.search(r"OpenSim took ([\d.]+) s", text).group(1))
+    assert secs < 30
