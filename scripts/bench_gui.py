@@ -69,6 +69,7 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--presses", type=int, default=60)
     ap.add_argument("--clients", type=int, default=10)
+    ap.add_argument("--no-bones", action="store_true", help="hide the bone meshes (software WebGL is fill-bound)")
     a = ap.parse_args()
     from playwright.sync_api import sync_playwright
 
@@ -80,16 +81,22 @@ def main():
         ctx = pw.chromium.launch_persistent_context(prof, executable_path=CHROMIUM, args=CHROMIUM_ARGS, headless=True)
         page = open_page(ctx, url)
         time.sleep(2)
+        if a.no_bones:
+            for s in app.sessions.values():
+                s.scene.set_bones_visible(False)
         drive(page, 5)  # warm up
         app.timing.clear()
         lat1 = drive(page, a.presses)
         server1 = list(app.timing)
-        print(f"1 client, {a.presses} slider key presses")
+        print(f"1 client (1280x800 page, bones {'off' if a.no_bones else 'on'}), {a.presses} slider key presses")
         print(f"  server-side update : {stats(server1)}")
         print(f"  input -> page      : {stats(lat1)}")
 
-        others = [open_page(ctx, url, 480, 360) for _ in range(a.clients - 1)]
+        others = [open_page(ctx, url, 320, 240) for _ in range(a.clients - 1)]
         time.sleep(3)
+        if a.no_bones:
+            for s in app.sessions.values():
+                s.scene.set_bones_visible(False)
         stop = threading.Event()
         sessions = [s for s in list(app.sessions.values()) if s.client.client_id != min(app.sessions)]
 
@@ -110,7 +117,7 @@ def main():
         stop.set()
         for t in ths:
             t.join()
-        print(f"{a.clients} clients connected, the {a.clients - 1} others each updated at ~10 Hz")
+        print(f"{a.clients} clients connected (others 320x240 pages), the {a.clients - 1} others each updated at ~10 Hz")
         print(f"  server-side update : {stats(serverk)}  (all clients' updates)")
         print(f"  input -> page      : {stats(latk)}")
         for p in others:

@@ -7,7 +7,7 @@ import numpy as np
 from explorer.grid import TABLE1
 from explorer.planar import PIVOTS
 
-from . import exporting, figures
+from . import exporting, figures, livebars
 from .colors import QUANTITIES
 
 SLIDERS = (("theta1", "\u03b81 shank (deg)"), ("theta2", "\u03b82 thigh (deg)"), ("theta3", "\u03b83 HAT (deg)"),
@@ -250,7 +250,8 @@ class Panel:
         bkey = (tuple(s.posture), res.options, pres)
         if full or bkey != self._bar_key:
             self._bar_key = bkey
-            self.bar_img.image = figures.to_rgba(self._figure("bars", res, grid))
+            self.bar_img.image = livebars.bar_image(res.muscles, res.support[0], res.progression[0], res.trunk,
+                                                    QUANTITIES["Support potential"].unit, presentation=pres)
             self.table.content = value_table(res)
         lim = grid.limits[q.key] * q.scale
         if self._rasters.get("legend") != (lim, q.label):

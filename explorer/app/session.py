@@ -54,7 +54,9 @@ class Session:
         self._panel_full = True  # next panel refresh also re-renders rasters
         self.grid = None
         # shadows cost most of a software-WebGL frame and add nothing to a sagittal view
+        # and so does image-based lighting (the default environment map): plain lights only
         client.scene.configure_default_lights(True, cast_shadow=False)
+        client.scene.configure_environment_map(None)
         self.scene = Scene(client, cache.model, cache.meshes, self.res.bodies)
         self.panel = Panel(self)
         look, pos = framing(self.res)
