@@ -202,6 +202,11 @@ class Beyond:
             res = self.s.res
             if res is last and self._bars_key is not None and not getattr(self, "_trial_dirty", False):
                 continue
+            if not self.playing:  # debounce: let a slider drag settle before re-rendering the bars
+                time.sleep(0.12)
+                if self.s.res is not res:
+                    self._dirty.set()
+                    continue
             last = res
             self.s.guarded("Beyond panel update", self.refresh, res)
 
@@ -270,8 +275,9 @@ class Beyond:
                 hs = 0.02
                 pts = [(com, g), (g, g + [-hs * 0.6, hs]), (g, g + [hs * 0.6, hs])]
                 self.gravity.points = np.array([[[*a, zz + 0.005], [*b, zz + 0.005]] for a, b in pts], np.float32)
-                self.poly_label.position = (com[0] + POLY_SCALE * float(z[:, 0].max()) + 0.02, com[1] + POLY_SCALE * top, zz)
-                self.poly_label.text = f"reachable COM acc. (1 cm = 1 m/s\u00b2), max up {top:.1f} m/s\u00b2"
+                k = int(np.argmax(z[:, 1]))
+                self.poly_label.position = (p[k, 0] + 0.02, p[k, 1] + 0.02, zz)
+                self.poly_label.text = "COM acceleration polygon (1 cm = 1 m/s\u00b2)"
             for h in (self.poly, self.gravity, self.poly_label) + ((self.poly_fill,) if self.poly_fill else ()):
                 h.visible = on
         lifts = "can" if top > GRAVITY else "cannot"

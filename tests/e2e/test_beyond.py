@@ -54,9 +54,9 @@ def test_trial_timeline_moves_body_and_figure4_marker(page):
     angles0, fig0 = derived_angles(page), fig4_src(page)
     frame = page.locator("[role=slider][aria-valuemax='78']")
     frame.focus()
-    for _ in range(30):
+    for _ in range(12):
         frame.press("ArrowRight")
-    page.wait_for_function("() => document.body.innerText.includes('frame 31/79')", timeout=10000)
+    page.wait_for_function("() => document.body.innerText.includes('frame 13/79')", timeout=20000)
     angles = wait_change(page, derived_angles, angles0)
     assert angles != angles0, "the body did not follow the timeline"
     fig1 = wait_change(page, fig4_src, fig0)
@@ -202,8 +202,8 @@ def test_gait2392_model_choice(page):
     open_folder(page, "Model & groups")
     wait_text(page, "Model gait2354 (")
     # viser dropdowns are Mantine selects: click the one showing the current model, then the option
-    page.get_by_text("gait2354 (default)", exact=True).first.click()
-    page.get_by_role("option", name="gait2392").click()
+    page.locator("input[role=combobox][value='gait2354 (default)']").click()
+    page.get_by_role("option", name="gait2392", exact=True).click()
     wait_text(page, "Model gait2392 (", timeout=30000)
     wait_text(page, "foot position")
 
