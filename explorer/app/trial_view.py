@@ -72,7 +72,7 @@ class TimeRaster:
         x = int(np.clip(x, 0, img.shape[1] - 2))
         for top, bottom in self.spans:
             img[top:bottom, max(x - 1, 0):x + 2] = (0, 0, 0)
-            img[max(top - 9, 0):top, max(x - 4, 0):x + 5] = (0, 0, 0)  # a tab on top: easy to see
+            img[top:top + 8, max(x - 4, 0):x + 5] = (0, 0, 0)  # a tab at the top: easy to see
         return img
 
 

@@ -217,3 +217,20 @@ def test_3d_check(page):
     assert "2D welded" in text and "bilateral" in text
     secs = float(re.search(r"OpenSim took ([\d.]+) s", text).group(1))
     assert secs < 30
+
+
+def test_sum_groups_and_valid_model_upload(page):
+    open_folder(page, "Model & groups")
+    wait_text(page, "Model gait2354 (")
+    fig0 = fig4_src(page)
+    page.get_by_text("Sum muscle groups", exact=True).locator("xpath=ancestor::*[.//input[@type='checkbox']][1]") \
+        .locator("input[type=checkbox]").first.check()
+    wait_text(page, "mean potential of the members")
+    assert wait_change(page, fig4_src, fig0) != fig0, "Figure 4 did not regroup"
+    upload(page, "Upload .osim", "/work/shared/models/gait2392_thelen2003muscle.osim")
+    wait_text(page, "Model gait2392_thelen2003muscle (", timeout=30000)
+    before = derived_angles(page)
+    from helpers import press_slider
+
+    press_slider(page, 0, "ArrowLeft", times=3)
+    assert wait_change(page, derived_angles, before) != before
