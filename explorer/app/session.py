@@ -76,6 +76,11 @@ class Session:
         except Exception as e:  # noqa: BLE001 - every failure is shown and logged, the server keeps serving
             log.error("client %s: %s failed: %s\n%s", self.client.client_id, what, e, traceback.format_exc())
             msg = str(e).splitlines()[0] if str(e) else type(e).__name__
+            now = time.monotonic()
+            last = getattr(self, "_last_error", (None, 0.0))
+            if last[0] == (what, msg) and now - last[1] < 8.0:
+                return None  # the same failure again (e.g. on every slider move): shown once already
+            self._last_error = ((what, msg), now)
             try:
                 self.client.add_notification(f"{what} failed", msg, color="red", auto_close_seconds=8.0)
             except Exception:  # noqa: BLE001

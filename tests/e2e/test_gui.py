@@ -107,3 +107,13 @@ def test_two_clients_no_cross_talk(browser_context, server):
     finally:
         a.close()
         b.close()
+
+
+def test_bad_choice_shows_notification_and_server_keeps_serving(page):
+    page.get_by_role("tab", name="Heatmap").click()
+    page.locator("input[value='\u03b83']").first.click()  # the heatmap's y-axis dropdown
+    page.get_by_role("option", name="\u03b81", exact=True).click()  # same axis as x: not a heatmap
+    page.wait_for_function("() => document.body.innerText.includes('choose two different axes')", timeout=15000)
+    before = derived_angles(page)
+    press_slider(page, 0, "ArrowLeft", times=2)
+    assert wait_change(page, derived_angles, before) != before  # still serving this tab
