@@ -16,7 +16,7 @@ OPENSIM_COORDINATES = ("ankle_angle_r", "knee_angle_r", "hip_flexion_r", "lumbar
 # The paper's constraint: no more than 90 degrees of lumbar flexion.
 LUMBAR_FLEXION_LIMIT_DEG = -90.0
 # The paper's initial kinematic position (theta0..theta3, pelvic tilt).
-INITIAL_POSTURE = (0.0, 0.0, 0.0, 90.0, -90.0)
+INITIAL_POSTURE = (0.0, 0.0, 90.0, -90.0, 0.0)
 
 
 def as_postures(postures, where: str = "postures") -> np.ndarray:
