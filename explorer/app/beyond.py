@@ -17,7 +17,7 @@ import explorer
 from explorer import capacity, opensim3d, trial as trials, whatif
 from explorer.groups import groups_for
 
-from . import figures
+from . import livebars
 from .cache import Cache
 from .scene import PLANE_Z, Scene, merged_body_meshes
 from .trial_view import CURVE_CHOICES, curve_members, figure4
@@ -155,9 +155,8 @@ class Beyond:
                 "Both legs posed alike, feet welded, one muscle at 1 N; the 2D numbers use **bilateral** "
                 "(both legs, as the 3D body has two)." if avail else
                 "**OpenSim is not installed here** (`pip install opensim`): the 3D check is unavailable.")
-        self.poly_fill = None
         self.poly = self.client.scene.add_line_segments("/beyond/polygon", np.zeros((1, 2, 3)), (0, 110, 110),
-                                                        thickness=0.008)
+                                                        thickness=0.01)
         self.gravity = self.client.scene.add_line_segments("/beyond/gravity", np.zeros((3, 2, 3)), (0, 0, 0),
                                                            thickness=0.01)
         self.poly_label = self.client.scene.add_label("/beyond/polygon_label", "", position=(0, 0, 0))
@@ -246,10 +245,9 @@ class Beyond:
             self._bars_key = key
             labels, c = combine(res.muscles, cap, self.sum_groups.value, "sum")
             trunk = np.zeros(len(labels), bool) if self.sum_groups.value else res.trunk
-            fig = figures.bar_chart(labels, c[1], c[0], trunk, unit="m s\u207b\u00b2 at full activation", scale=1.0)
-            fig.axes[0].set_title("Support capacity", fontsize=10)
-            fig.axes[1].set_title("Progression capacity", fontsize=10)
-            self.cap_img.image = figures.to_rgba(fig)
+            # PIL, a few ms (matplotlib's ~300 ms would compete with slider updates)
+            self.cap_img.image = livebars.bar_image(labels, c[1], c[0], trunk,
+                                                    unit="capacity, m s\u207b\u00b2 at full activation", scale=1.0)
         self._show_compare(res, cap)
         self._show_frame_marker()
 
@@ -264,21 +262,14 @@ class Beyond:
                 p = com + POLY_SCALE * z
                 p3 = np.concatenate([p, np.full((len(p), 1), zz)], axis=1)
                 self.poly.points = np.stack([p3, np.roll(p3, -1, axis=0)], axis=1).astype(np.float32)
-                c = np.concatenate([[com, ], p])
-                verts = np.concatenate([c, np.full((len(c), 1), zz - 0.002)], axis=1).astype(np.float32)
-                faces = np.array([[0, i + 1, (i + 1) % len(p) + 1] for i in range(len(p))], np.uint32)
-                if self.poly_fill is not None:
-                    self.poly_fill.remove()
-                self.poly_fill = self.client.scene.add_mesh_simple("/beyond/polygon_fill", verts, faces,
-                                                                   color=(0, 150, 150), opacity=0.18, side="double")
                 g = com + POLY_SCALE * np.array([0.0, -GRAVITY])
                 hs = 0.02
                 pts = [(com, g), (g, g + [-hs * 0.6, hs]), (g, g + [hs * 0.6, hs])]
                 self.gravity.points = np.array([[[*a, zz + 0.005], [*b, zz + 0.005]] for a, b in pts], np.float32)
-                k = int(np.argmax(z[:, 1]))
-                self.poly_label.position = (p[k, 0] + 0.02, p[k, 1] + 0.02, zz)
+                k = int(np.argmax(z[:, 0]))  # most anterior vertex: screen-left (the camera looks along +Z), text runs across
+                self.poly_label.position = (p[k, 0] - 0.02, p[k, 1] - 0.04, zz)
                 self.poly_label.text = "COM acceleration polygon (1 cm = 1 m/s\u00b2)"
-            for h in (self.poly, self.gravity, self.poly_label) + ((self.poly_fill,) if self.poly_fill else ()):
+            for h in (self.poly, self.gravity, self.poly_label):
                 h.visible = on
         lifts = "can" if top > GRAVITY else "cannot"
         self.cap_text.content = (
