@@ -1,4 +1,4 @@
-"""Command line: `python -m explorer evaluate | grid | trial | bench`.
+"""Command line: `python -m explorer evaluate | grid | trial | compare | search | check3d | bench`.
 
 Bad input (a missing or malformed file, an unknown model, a NaN or non-numeric angle) ends with a
 one-line error on stderr and exit status 2, never a traceback.
@@ -45,6 +45,22 @@ def _add_model_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--welded-foot", action="store_true", help="no joint 0: a 3-DOF chain on a fixed foot")
 
 
+def _strength(text: str) -> tuple[str, float]:
+    name, sep, value = text.rpartition("=")
+    try:
+        factor = float(value)
+    except ValueError:
+        factor = math.nan
+    if not sep or not name or not math.isfinite(factor):
+        raise argparse.ArgumentTypeError(f"{text!r}: use NAME=FACTOR, e.g. quadriceps=0.6")
+    return name, factor
+
+
+def _add_strength_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--strength", type=_strength, action="append", default=[], metavar="NAME=FACTOR",
+                   help="scale a muscle's or group's F_max, e.g. quadriceps=0.6 (repeatable)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     ap = _Parser(prog="python -m explorer", description="Muscle potentials of the 4-link sit-to-stand model.")
     sub = ap.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -56,7 +72,31 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--pelvis-tilt", type=_angle, metavar="DEG", help="pelvic tilt, positive = posterior")
     ev.add_argument("--postures", type=Path, metavar="FILE.json", help="a JSON list of [theta1, theta2, theta3, pelvic_tilt]")
     ev.add_argument("--json", action="store_true", help="print JSON instead of a table")
+    ev.add_argument("--capacity", action="store_true", help="also each muscle's maximum contribution (m s^-2) and the polygon")
+    _add_strength_option(ev)
     _add_model_options(ev)
+
+    cp = sub.add_parser("compare", help="posture A against posture B: every muscle's change in potential and capacity")
+    cp.add_argument("--a", type=_angle, nargs=4, required=True, metavar=("T1", "T2", "T3", "TILT"))
+    cp.add_argument("--b", type=_angle, nargs=4, required=True, metavar=("T1", "T2", "T3", "TILT"))
+    cp.add_argument("--json", action="store_true")
+    _add_strength_option(cp)
+    _add_model_options(cp)
+
+    se = sub.add_parser("search", help="the grid postures that maximise a muscle group's support (capacity)")
+    se.add_argument("--muscles", nargs="+", required=True, metavar="NAME", help="muscles or groups, e.g. 'gluteus maximus'")
+    se.add_argument("--quantity", default="support capacity", help="support | progression | support capacity | progression capacity")
+    se.add_argument("--top", type=int, default=10)
+    se.add_argument("--json", action="store_true")
+    _add_strength_option(se)
+    _add_model_options(se)
+
+    c3 = sub.add_parser("check3d", help="the 2D potentials beside the full 3D OpenSim model's (needs opensim)")
+    for name in ("theta1", "theta2", "theta3"):
+        c3.add_argument(f"--{name}", type=_angle, required=True, metavar="DEG")
+    c3.add_argument("--pelvis-tilt", type=_angle, required=True, metavar="DEG")
+    c3.add_argument("--model", default=None)
+    c3.add_argument("--json", action="store_true")
 
     gr = sub.add_parser("grid", help="the 9,025-posture momentum-transfer grid to CSV or Parquet")
     gr.add_argument("--out", type=Path, required=True, metavar="FILE.csv|FILE.parquet")
@@ -116,7 +156,7 @@ def _rows(res: Result) -> list[dict]:
     return rows
 
 
-def _print_table(res: Result) -> None:
+def _print_table(res: Result, caps: np.ndarray | None = None) -> None:
     for i in range(len(res.postures)):
         p = ", ".join(f"{c} {v:g}" for c, v in zip(POSTURE_COLUMNS, res.postures[i]))
         a = ", ".join(f"{c} {v:g}" + (" (outside the model's range)" if o else "")
@@ -126,11 +166,14 @@ def _print_table(res: Result) -> None:
         if not res.valid[i]:
             print("WARNING: lumbar flexion exceeds 90 deg: outside the paper's constraint")
         print(f"COM ({res.com[i, 0]:.4f}, {res.com[i, 1]:.4f}) m, foot position {res.foot_position[i]:.4f}")
-        print(f"{'muscle':14s}{'support':>12s}{'progression':>13s}  moment arms hip/knee/ankle/lumbar [m]   (potentials: m s^-2 N^-1)")
+        cap_head = f"{'capacity':>10s}" if caps is not None else ""
+        print(f"{'muscle':14s}{'support':>12s}{'progression':>13s}{cap_head}  moment arms hip/knee/ankle/lumbar [m]"
+              "   (potentials: m s^-2 N^-1" + ("; support capacity: m s^-2)" if caps is not None else ")"))
         order = np.argsort(-res.support[i])
         for j in order:
             r = " ".join(f"{v:8.4f}" for v in res.moment_arms[i, j])
-            print(f"{res.muscles[j]:14s}{res.support[i, j]:12.3e}{res.progression[i, j]:13.3e}  {r}")
+            cap = f"{caps[i, 1, j]:10.3f}" if caps is not None else ""
+            print(f"{res.muscles[j]:14s}{res.support[i, j]:12.3e}{res.progression[i, j]:13.3e}{cap}  {r}")
         print()
 
 
@@ -147,12 +190,23 @@ def cmd_evaluate(args) -> None:
         postures = [[args.theta0] + single]
     model = load_model(args.model)
     res = evaluate(model, postures, options=Options(args.pivot, args.bilateral, args.welded_foot))
+    caps = None
+    if args.capacity or args.strength:
+        from .capacity import maximum_contributions, zonotope
+
+        caps = maximum_contributions(model, res, dict(args.strength))
     if args.json:
-        json.dump({"model": model.name, "options": vars(res.options), "muscles": res.muscles, "rows": _rows(res)},
+        rows = _rows(res)
+        if caps is not None:
+            for i, row in enumerate(rows):
+                row["capacity"] = {"support": dict(zip(res.muscles, caps[i, 1].tolist())),
+                                   "progression": dict(zip(res.muscles, caps[i, 0].tolist()))}
+                row["polygon"] = zonotope(caps[i].T).tolist()
+        json.dump({"model": model.name, "options": vars(res.options), "muscles": res.muscles, "rows": rows},
                   sys.stdout, indent=1)
         print()
     else:
-        _print_table(res)
+        _print_table(res, caps)
 
 
 def cmd_grid(args) -> None:
@@ -198,6 +252,79 @@ def cmd_trial(args) -> None:
     print(f"{args.out}: {len(t.time)} frames x {len(res.muscles)} muscles{marked}; computed in {elapsed * 1e3:.1f} ms")
 
 
+def cmd_compare(args) -> None:
+    from .capacity import maximum_contributions
+    from .whatif import change
+
+    model = load_model(args.model)
+    res = evaluate(model, [args.a, args.b], options=Options(args.pivot, args.bilateral, args.welded_foot))
+    caps = maximum_contributions(model, res, dict(args.strength))[:, 1]
+    d_pot, pct_pot = change(res.support[0], res.support[1])
+    d_cap, pct_cap = change(caps[0], caps[1])
+    rows = [{"muscle": m, "support_a": res.support[0, j], "support_b": res.support[1, j], "support_change": d_pot[j],
+             "support_change_pct": None if np.isnan(pct_pot[j]) else pct_pot[j], "capacity_a": caps[0, j],
+             "capacity_b": caps[1, j], "capacity_change": d_cap[j],
+             "capacity_change_pct": None if np.isnan(pct_cap[j]) else pct_cap[j]} for j, m in enumerate(res.muscles)]
+    if args.json:
+        json.dump({"a": args.a, "b": args.b, "valid": res.valid.tolist(), "rows": rows}, sys.stdout, indent=1)
+        print()
+        return
+    pct = lambda v: "     -" if v is None else f"{v:+6.0f}%"  # noqa: E731
+    print(f"A = {args.a}, B = {args.b} (theta1, theta2, theta3, pelvic tilt; deg)")
+    print(f"{'muscle':14s}{'support A':>11s}{'support B':>11s}{'change':>9s}{'capacity A':>12s}{'capacity B':>12s}{'change':>9s}"
+          "   (potential 1e-3 m s^-2 N^-1, capacity m s^-2)")
+    for r in sorted(rows, key=lambda r: -abs(r["support_change"])):
+        print(f"{r['muscle']:14s}{1e3 * r['support_a']:11.3f}{1e3 * r['support_b']:11.3f}{pct(r['support_change_pct']):>9s}"
+              f"{r['capacity_a']:12.3f}{r['capacity_b']:12.3f}{pct(r['capacity_change_pct']):>9s}")
+
+
+def cmd_search(args) -> None:
+    from .whatif import posture_search
+
+    if args.top < 1:
+        raise InputError(f"--top {args.top}: use 1 or more")
+    model = load_model(args.model)
+    found = posture_search(model, args.muscles, args.quantity, Options(args.pivot, args.bilateral, args.welded_foot),
+                           dict(args.strength), args.top)
+    if args.json:
+        json.dump({"objective": found.objective, "postures": found.postures.tolist(), "scores": found.scores.tolist()},
+                  sys.stdout, indent=1)
+        print()
+        return
+    print(f"maximising the {found.objective} over the momentum-transfer grid")
+    print(f"{'rank':>4s} {'theta1':>7s} {'theta2':>7s} {'theta3':>7s} {'tilt':>6s} {'score':>10s}")
+    for k, (p, v) in enumerate(zip(found.postures, found.scores), 1):
+        print(f"{k:4d} {p[0]:7.0f} {p[1]:7.0f} {p[2]:7.0f} {p[3]:6.0f} {v:10.4g}")
+
+
+def cmd_check3d(args) -> None:
+    from . import opensim3d
+
+    if not opensim3d.available():
+        raise InputError("the 3D check needs OpenSim: pip install opensim")
+    model = load_model(args.model)
+    path = opensim3d.opensim_model_path(model)
+    if path is None:
+        raise InputError(f"{model.name}: its .osim file is not available for OpenSim (pass --model PATH.osim)")
+    posture = [[args.theta1, args.theta2, args.theta3, args.pelvis_tilt]]
+    pinned = evaluate(model, posture, bilateral=True)
+    welded = evaluate(model, posture, bilateral=True, welded_foot=True)
+    three = opensim3d.potentials_3d(path, pinned.coordinate_names, pinned.coordinates, pinned.muscles)
+    rows = [{"muscle": m, "support_2d_pinned": pinned.support[0, j], "support_2d_welded": welded.support[0, j],
+             "support_3d": three.task[0, 1, j], "progression_2d_pinned": pinned.progression[0, j],
+             "progression_2d_welded": welded.progression[0, j], "progression_3d": three.task[0, 0, j]}
+            for j, m in enumerate(pinned.muscles)]
+    if args.json:
+        json.dump({"posture": posture[0], "seconds_3d": float(three.seconds[0]), "rows": rows}, sys.stdout, indent=1)
+        print()
+        return
+    print(f"posture {posture[0]} (deg); 2D bilateral (the 3D body has two legs); 3D: both feet welded, one muscle at 1 N;"
+          f" OpenSim took {three.seconds[0]:.2f} s")
+    print(f"{'muscle':14s}{'2D pinned':>11s}{'2D welded':>11s}{'3D':>9s}   support, 1e-3 m s^-2 N^-1")
+    for r in rows:
+        print(f"{r['muscle']:14s}{1e3 * r['support_2d_pinned']:11.3f}{1e3 * r['support_2d_welded']:11.3f}{1e3 * r['support_3d']:9.3f}")
+
+
 def main(argv: list[str] | None = None) -> int:
     try:
         args = build_parser().parse_args(argv)
@@ -207,6 +334,12 @@ def main(argv: list[str] | None = None) -> int:
             cmd_grid(args)
         elif args.command == "trial":
             cmd_trial(args)
+        elif args.command == "compare":
+            cmd_compare(args)
+        elif args.command == "search":
+            cmd_search(args)
+        elif args.command == "check3d":
+            cmd_check3d(args)
         elif args.command == "bench":
             from .bench import run
 

@@ -93,3 +93,44 @@ def test_grid_csv(tmp_path):
     table = pd.read_csv(out)
     assert len(table) == 9025 * 27 and table.posture.nunique() == 9025
     assert {"support", "progression", "muscle", "foot_position", "opensim_lumbar"} <= set(table.columns)
+
+
+def test_evaluate_with_capacity_and_strength():
+    r = run("evaluate", "--theta1", "-20", "--theta2", "90", "--theta3", "-110", "--pelvis-tilt", "-15", "--json",
+            "--capacity", "--strength", "quadriceps=0.6")
+    assert r.returncode == 0, r.stderr
+    row = json.loads(r.stdout)["rows"][0]
+    full = json.loads(run("evaluate", "--theta1", "-20", "--theta2", "90", "--theta3", "-110", "--pelvis-tilt", "-15",
+                          "--json", "--capacity").stdout)["rows"][0]
+    assert row["capacity"]["support"]["vas_int_r"] == pytest.approx(0.6 * full["capacity"]["support"]["vas_int_r"])
+    assert row["capacity"]["support"]["glut_max1_r"] == full["capacity"]["support"]["glut_max1_r"]
+    assert len(row["polygon"]) >= 3
+
+
+def test_compare_and_search():
+    r = run("compare", "--a", "-20", "90", "-110", "-20", "--b", "-20", "90", "-110", "-15", "--json")
+    assert r.returncode == 0, r.stderr
+    rows = {x["muscle"]: x for x in json.loads(r.stdout)["rows"]}
+    g = rows["glut_max1_r"]
+    assert g["support_change"] == pytest.approx(g["support_b"] - g["support_a"]) and g["support_change_pct"] > 0
+    r = run("search", "--muscles", "gluteus maximus", "--quantity", "support", "--top", "3", "--json")
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    assert len(out["postures"]) == 3 and out["scores"] == sorted(out["scores"], reverse=True)
+    r = run("search", "--muscles", "nobody")
+    assert r.returncode == 2 and "none of nobody" in r.stderr
+
+
+def test_check3d_needs_or_uses_opensim():
+    r = run("check3d", "--theta1", "-20", "--theta2", "90", "--theta3", "-110", "--pelvis-tilt", "-15", "--json")
+    try:
+        import opensim  # noqa: F401
+    except ImportError:
+        assert r.returncode == 2 and "needs OpenSim" in r.stderr
+        return
+    if not (ROOT.parent / "shared" / "models").exists():
+        assert r.returncode == 2 and "not available" in r.stderr
+        return
+    assert r.returncode == 0, r.stderr
+    rows = {x["muscle"]: x for x in json.loads(r.stdout)["rows"]}
+    assert rows["vas_int_r"]["support_3d"] > 0 and rows["glut_max3_r"]["support_3d"] > 0
