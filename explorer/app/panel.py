@@ -37,7 +37,7 @@ class Panel:
                 self.sliders[key] = h
             self.wide = gui.add_checkbox("Wider ranges (beyond Table 1)", False)
             self.wide.on_update(self._on_wide)
-            gui.add_markdown("\u03b80 (foot) = 0\u00b0 fixed (foot flat)")
+            self.theta0_text = gui.add_markdown(theta0_text(0.0))
             self.derived = gui.add_markdown("")
             self.presets = gui.add_button_group("Preset", tuple(session_presets()))
             self.presets.on_click(self._on_preset)
@@ -196,6 +196,9 @@ class Panel:
 
     # ------------------------------------------------------------ live text
     def show_posture(self, res):
+        t0 = theta0_text(float(res.postures[0, 0]))
+        if self.theta0_text.content != t0:  # changes only with a trial frame (or a preset/reset back to 0)
+            self.theta0_text.content = t0
         a, oor, ok = res.opensim_angles[0], res.out_of_range[0], bool(res.valid[0])
         names = ("ankle", "knee", "hip", "lumbar", "pelvic tilt")
         rows = []
@@ -261,6 +264,13 @@ class Panel:
                                f"{q.unit} (98th percentile over the valid grid; beyond it saturates). Red +, blue \u2212. white spheres: joints; "
                                f"green: segment COMs; orange: whole-body COM; purple arrow: COM acceleration "
                                f"of the selected muscle (direction).")
+
+
+def theta0_text(theta0: float) -> str:
+    """The foot angle line under the sliders: 0 when the sliders alone set the posture, a trial frame's own."""
+    if theta0 == 0.0:
+        return "\u03b80 (foot) = 0\u00b0 fixed (foot flat)"
+    return f"\u03b80 (foot) = {theta0:.1f}\u00b0 (from the trial)".replace("-", "\u2212")
 
 
 def session_presets():

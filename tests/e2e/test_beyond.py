@@ -95,6 +95,11 @@ def test_trial_upload_with_theta0(page, tmp_path):
     wait_text(page, "frame 2/73")
     m = re.search(r"\u03b80 = ([+-]\d+\.\d)\u00b0", body(page))
     assert m and abs(float(m.group(1))) > 5, "theta0 of the walking trial should be far from 0"
+    # the line under the sliders shows the same foot angle, not "0 fixed"
+    page.wait_for_function("() => document.body.innerText.includes('(from the trial)')", timeout=10000)
+    m0 = re.search(r"\u03b80 \(foot\) = ([\u2212-]?\d+\.\d)\u00b0 \(from the trial\)", body(page))
+    assert m0 and float(m0.group(1).replace("\u2212", "-")) == float(m.group(1)), m0
+    assert "0\u00b0 fixed (foot flat)" not in body(page)
     # the derived OpenSim angles are the file's own (frame 2), theta0 included
     rows = [ln.split() for ln in open(WALK_IK).read().split("endheader")[1].strip().splitlines()]
     cols, row = rows[0], [float(x) for x in rows[2]]
