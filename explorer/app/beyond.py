@@ -294,8 +294,11 @@ class Beyond:
             t = replace(t, marked=trials.right_foot_stance(grf_path, t.time), marked_label="stance")
         self.playing = False
         self.play.label = "Play"
+        reframe = path != getattr(self, "trial_path", None)  # a new trial, not its GRF added
         self.trial = t
         self.trial_path = path
+        if reframe:  # the view holds every frame of it (walking trials lean far: theta0 -27..+3 deg)
+            self.s.guarded("Camera framing", self.s.frame, t.postures)
         self.frame = 0
         self._silent = True
         try:
@@ -592,6 +595,7 @@ class Beyond:
             self.compare.content = "Pin a posture as A, then move the sliders (B)."
             s.update()
         s.request_panel(full=True)
+        s.guarded("Camera framing", s.frame, self.trial.postures if self.trial is not None else None)
         self._render_trial(True)
         self._changed(full=True)
         self._show_model_info(missing)

@@ -16,7 +16,6 @@ JOINT_COLOR = (250, 250, 250)
 COM_COLOR = (20, 160, 60)
 BODY_COM_COLOR = (230, 150, 0)
 PLANE_Z = 0.2  # the 4-link model is drawn in this sagittal plane, in front of the right leg (camera at +Z)
-CAMERA_DISTANCE = 2.7
 CAMERA_FOV = np.radians(40.0)
 
 
@@ -56,15 +55,44 @@ def merged_body_meshes(model, body):
     return np.concatenate(verts).astype(np.float32), np.concatenate(faces).astype(np.uint32)
 
 
-def framing(res):
-    """(look_at, position) of a camera on +Z looking at the body's sagittal plane."""
-    pts = np.concatenate([res.planar.joints[0], res.planar.link_com[0], [res.planar.toe[0], res.planar.heel[0]]])
-    lo, hi = pts.min(axis=0), pts.max(axis=0)
+# Postures the default view must hold: the paper's seated start and upright standing (theta0..3, tilt).
+FRAME_POSTURES = ((0.0, 0.0, 90.0, -90.0, 0.0), (0.0, 0.0, 0.0, 0.0, 0.0))
+FRAME_MARGIN = 0.08  # m of white around the bodies' bounding box
+PANEL_FRACTION = 0.18  # share of the canvas width (right side) the GUI panel covers
+DEFAULT_ASPECT = 1.6  # canvas width / height when the client has not reported its size
+
+
+def body_box(res, mesh_cache, frames=None):
+    """(lo, hi) (3,) bounding box of the bone meshes and the 4-link model over the postures `frames` of `res`
+    (all by default): display geometry only, from the core's body transforms."""
+    n = len(res.postures)
+    idx = np.arange(n) if frames is None else np.asarray(frames, int)
+    pts = [np.concatenate([res.planar.joints[idx].reshape(-1, 2), res.planar.link_com[idx].reshape(-1, 2)])]
+    pts[0] = np.concatenate([pts[0], np.full((len(pts[0]), 1), PLANE_Z)], axis=1)
+    for bi, b in enumerate(res.bodies):
+        m = mesh_cache.get(b)
+        if m is None:
+            continue
+        v = m[0][:: max(1, len(m[0]) // 400)].astype(float)  # a few hundred vertices are enough for a box
+        x = res.body_transforms[idx, bi]
+        pts.append((np.einsum("nij,vj->nvi", x[:, :3, :3], v) + x[:, None, :3, 3]).reshape(-1, 3))
+    p = np.concatenate(pts)
+    return p.min(axis=0), p.max(axis=0)
+
+
+def framing(lo, hi, aspect=None, fov=CAMERA_FOV):
+    """(look_at, position) of a camera on +Z (sagittal view from the right) that fits the box (lo, hi) in the
+    part of the canvas the GUI panel does not cover."""
+    aspect = aspect if aspect and np.isfinite(aspect) and aspect > 0 else DEFAULT_ASPECT
+    lo, hi = np.asarray(lo, float), np.asarray(hi, float)
     c = (lo + hi) / 2
-    c[1] = 0.75  # floor to head top (~1.5 m) when seated
-    # shift the target right so the body sits in the part of the canvas the GUI panel does not cover
-    look = np.array([c[0] + 0.25, c[1], 0.08])
-    return look, look + np.array([0.0, 0.0, CAMERA_DISTANCE])
+    half_h = (hi[1] - lo[1]) / 2 + FRAME_MARGIN
+    width = hi[0] - lo[0] + 2 * FRAME_MARGIN
+    t = np.tan(fov / 2)
+    d = max(half_h / t, width / (2 * (1 - PANEL_FRACTION) * t * aspect), 1.0)
+    # body centred in the free part: the target moves right by the panel's share of the visible width
+    look = np.array([c[0] + PANEL_FRACTION * d * t * aspect, c[1], c[2]])
+    return look, look + np.array([0.0, 0.0, d + (hi[2] - c[2])])
 
 
 class Scene:

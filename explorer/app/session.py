@@ -19,7 +19,7 @@ from . import exporting, figures
 from .cache import Cache
 from .colors import QUANTITIES
 from .panel import Panel
-from .scene import CAMERA_FOV, Scene, framing
+from .scene import CAMERA_FOV, FRAME_POSTURES, Scene, body_box, framing
 
 log = logging.getLogger("explorer.app")
 
@@ -59,15 +59,33 @@ class Session:
         client.scene.configure_environment_map(None)
         self.scene = Scene(client, cache.model, cache.meshes, self.res.bodies)
         self.panel = Panel(self)
-        look, pos = framing(self.res)
-        client.camera.up_direction = (0.0, 1.0, 0.0)
-        client.camera.position = pos
-        client.camera.look_at = look
-        client.camera.fov = CAMERA_FOV
+        self.frame()
         self.update()
         self._worker = threading.Thread(target=self._panel_loop, daemon=True, name=f"panel-{client.client_id}")
         self._worker.start()
         self.request_panel(full=True)
+
+    # ------------------------------------------------------------ camera
+    def frame(self, postures=None):
+        """Point the camera so the body fits over the seated and standing postures and `postures` ((N, 5)
+        theta0..3, tilt: e.g. a trial's frames). Called on connect, trial load and model change only, never on
+        a slider move (that would fight the user's own camera)."""
+        pts = np.asarray(FRAME_POSTURES, float)
+        if postures is not None and len(postures):
+            p = np.asarray(postures, float)
+            pts = np.concatenate([pts, p[np.linspace(0, len(p) - 1, min(len(p), 60)).round().astype(int)]])
+        res = explorer.evaluate(self.cache.model, pts, options=self.options, paths=False)
+        lo, hi = body_box(res, self.cache.meshes)
+        cam = self.client.camera
+        try:
+            aspect = cam.image_width / cam.image_height if cam.image_height > 0 else None
+        except AssertionError:  # no camera message from the client yet
+            aspect = None
+        look, pos = framing(lo, hi, aspect)
+        cam.up_direction = (0.0, 1.0, 0.0)
+        cam.fov = CAMERA_FOV
+        cam.position = pos
+        cam.look_at = look
 
     # ------------------------------------------------------------ errors
     def guarded(self, what, fn, *a, **k):
