@@ -120,9 +120,9 @@ class Beyond:
                                                    initial_value="quadriceps" if "quadriceps" in groups else groups[0])
             self.strength_pct = gui.add_slider("Strength change (%)", min=-100, max=100, step=5, initial_value=0)
             for h in (self.strength_group, self.strength_pct):
-                h.on_update(lambda _: self._changed(full=True))
+                h.on_update(lambda _: self.s.guarded("Strength", self._on_strength))
             self.show_poly = gui.add_checkbox("Acceleration polygon at the COM", True)
-            self.show_poly.on_update(lambda _: self._changed(full=False))
+            self.show_poly.on_update(lambda _: self._changed(full=True))  # also at an unchanged posture
             self.cap_text = gui.add_markdown("")
             self.cap_img = gui.add_image(np.full((60, 320, 3), 255, np.uint8), format="png")
         with gui.add_folder("What-if: A/B and search", expand_by_default=False):
@@ -208,6 +208,14 @@ class Beyond:
                     continue
             last = res
             self.s.guarded("Beyond panel update", self.refresh, res)
+
+    def _on_strength(self):
+        self._changed(full=True)
+        from .colors import QUANTITIES
+
+        if QUANTITIES[self.s.quantity].capacity:  # the muscle colours (and heatmap) follow the strength
+            self.s.update()
+            self.s.request_panel(full=True)
 
     def strength(self):
         pct = float(self.strength_pct.value)

@@ -30,6 +30,7 @@ class GridData:
     values: dict  # quantity key -> (n1, n2, n3, nt, M) core units
     limits: dict  # quantity key -> symmetric colour limit over valid postures (core units)
     seconds: float
+    result: object = None  # the core's Result over the grid (for capacities at another strength)
 
     def nearest_index(self, axis: str, value: float) -> int:
         return int(np.argmin(np.abs(self.axes[axis] - value)))
@@ -43,6 +44,7 @@ class Cache:
         self._building: dict = {}
         meshes = {}
         self.meshes = meshes
+        self._strength: dict = {}  # (id(grid), strength) -> GridData with its capacities at that strength
 
     def grid(self, options: explorer.Options) -> GridData:
         """Blocks until the grid for these options exists (computing it at most once)."""
@@ -69,24 +71,53 @@ class Cache:
                 self._building.pop(options, None)
             ev.set()
 
+    def strength_grid(self, grid: GridData, strength: dict | None) -> GridData:
+        """`grid` with its capacity values at this strength what-if (computed by the core, cached). The colour
+        limits stay the nominal-strength ones: a fixed scale, so a weaker group shows paler."""
+        if not strength or grid.result is None or not any(k.endswith("_capacity") for k in grid.values):
+            return grid
+        from dataclasses import replace
+
+        from .colors import QUANTITIES
+
+        key = (id(grid), tuple(sorted(strength.items())))
+        with self._lock:
+            hit = self._strength.get(key)
+        if hit is not None:
+            return hit
+        values = dict(grid.values)
+        for q in QUANTITIES.values():
+            if q.capacity and q.key in values:
+                values[q.key] = q.of(grid.result, self.model, strength).reshape(values[q.key].shape)
+        g = replace(grid, values=values)
+        with self._lock:
+            if len(self._strength) >= 8:
+                self._strength.pop(next(iter(self._strength)))
+            self._strength[key] = g
+        return g
+
     def _compute(self, options) -> GridData:
         from .colors import QUANTITIES
 
         t = time.perf_counter()
         pts = full_grid()
-        res = explorer.evaluate(self.model, pts, options=options)
+        res = explorer.evaluate(self.model, pts, options=options, paths=False)
         axes = {a: axis_values(a) for a in AXES}
         shape = tuple(len(axes[a]) for a in AXES)
         valid = res.valid.reshape(shape)
         values, limits = {}, {}
         for q in QUANTITIES.values():
-            v = q.of(res)
+            try:
+                v = q.of(res, self.model)  # capacities at nominal strength: their fixed colour scale
+            except explorer.InputError as e:  # e.g. a model whose muscles the capacity does not support
+                log.info("grid %s: no %s (%s)", options, q.label.lower(), str(e).splitlines()[0])
+                continue
             values[q.key] = v.reshape(shape + (v.shape[1],))
             limits[q.key] = _limit(v[res.valid])
         dt = time.perf_counter() - t
         log.info("grid %s: %d postures in %.2f s", options, len(pts), dt)
         return GridData(axes, pts.reshape(shape + (4,)), valid, res.foot_position.reshape(shape),
-                        res.opensim_angles[:, 3].reshape(shape), values, limits, dt)
+                        res.opensim_angles[:, 3].reshape(shape), values, limits, dt, res)
 
 
 def _limit(v):

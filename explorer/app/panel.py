@@ -177,8 +177,9 @@ class Panel:
         with s.lock:
             res, q = s.res, QUANTITIES[s.quantity]
             limit = s.limit(q)
+            vals = q.of(res, s.cache.model, s.strength())[0]
         sil = silhouettes(res, s.cache)
-        fig = figures.sagittal(res, sil, q.of(res)[0], limit, s.selected, q.label, q.unit, q.scale,
+        fig = figures.sagittal(res, sil, vals, limit, s.selected, q.label, q.unit, q.scale,
                                self.presentation.value)
         return figures.to_bytes(fig, fmt)
 
@@ -188,7 +189,7 @@ class Panel:
             res, grid = s.res, s.grid
         if grid is None:
             raise RuntimeError("the posture grid is still being computed")
-        fig = self._figure(which, res, grid)
+        fig = self._figure(which, res, self._grid_for(QUANTITIES[s.quantity], grid))
         s.deliver(s.export_name(which, fmt.lower()), figures.to_bytes(fig, fmt.lower(), dpi=200))
 
     def _on_csv(self):
@@ -228,9 +229,16 @@ class Panel:
         return figures.bar_chart(res.muscles, res.support[0], res.progression[0], res.trunk, pres,
                                  unit=QUANTITIES["Support potential"].unit)
 
+    def _grid_for(self, q, grid):
+        """The grid as the figures show it: capacities at the session's strength what-if."""
+        if q.capacity and q.key not in grid.values:
+            raise ValueError(f"{q.label}: not available for this model's muscles")
+        return self.s.cache.strength_grid(grid, self.s.strength()) if q.capacity else grid
+
     def refresh(self, res, grid, full):
         s = self.s
         q = QUANTITIES[s.quantity]
+        grid = self._grid_for(q, grid)
         pres = self.presentation.value
         xa, ya = AXIS_CHOICES[self.hx.value], AXIS_CHOICES[self.hy.value]
         post = dict(zip(("theta1", "theta2", "theta3", "pelvic_tilt"), s.posture))
@@ -260,8 +268,16 @@ class Panel:
         if self._rasters.get("legend") != (lim, q.label):
             self._rasters["legend"] = (lim, q.label)
             self.legend_img.image = figures.to_rgba(figures.colorbar_strip(lim, q.unit, q.label, 4.0))
-        self.legend.content = (f"Muscle colour: **{q.label}** at this posture, symmetric scale \u00b1{lim:.3g} "
-                               f"{q.unit} (98th percentile over the valid grid; beyond it saturates). Red +, blue \u2212. white spheres: joints; "
+        if q.capacity:
+            st = s.strength()
+            what = ("nominal strength" if not st else
+                    ", ".join(f"{k} {100 * (v - 1):+.0f}%" for k, v in st.items()).replace("-", "\u2212"))
+            scale = (f"at full activation, strength: {what}; fixed symmetric scale \u00b1{lim:.3g} {q.unit} "
+                     f"(98th percentile over the valid grid at nominal strength: a weaker group shows paler)")
+        else:
+            scale = f"symmetric scale \u00b1{lim:.3g} {q.unit} (98th percentile over the valid grid)"
+        self.legend.content = (f"Muscle colour: **{q.label}** at this posture, {scale}; beyond it saturates. "
+                               f"Red +, blue \u2212. White spheres: joints; "
                                f"green: segment COMs; orange: whole-body COM; purple arrow: COM acceleration "
                                f"of the selected muscle (direction).")
 

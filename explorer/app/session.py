@@ -128,7 +128,7 @@ class Session:
             res = explorer.evaluate(self.cache.model, [[self.theta0, *self.posture]], options=self.options)
             self.res = res
             q = QUANTITIES[self.quantity]
-            vals = q.of(res)[0]
+            vals = q.of(res, self.cache.model, self.strength())[0]
             limit = self.limit(q)
             self.scene.update(res, vals, limit, self.selected, self.panel.arrow.value)
             self.panel.show_posture(res)
@@ -138,11 +138,20 @@ class Session:
             del self.timing[:5000]
         self.request_panel(full=False)
 
+    def strength(self):
+        """The strength what-if of the Capacity panel ({group: factor} or None)."""
+        try:
+            return self.beyond.strength()
+        except AttributeError:  # the Capacity panel is not (yet, or at all) attached
+            return None
+
     def limit(self, q):
+        """Half-width of the muscle colour scale: fixed per model and options (the grid's, capacities at
+        nominal strength) once the grid exists, this posture's largest value until then."""
         g = self.grid
-        if g is not None:
+        if g is not None and q.key in g.limits:
             return g.limits[q.key]
-        return max(np.abs(q.of(self.res)).max(), 1e-12)
+        return max(np.abs(q.of(self.res, self.cache.model, self.strength())).max(), 1e-12)
 
     # ------------------------------------------------------------ side panel (background, coalesced)
     def request_panel(self, full: bool):

@@ -54,3 +54,16 @@ def wait_change(page, fn, before, timeout=10.0):
             return now
         page.wait_for_timeout(50)
     return fn(page)
+
+
+def number_input(thumb):
+    """The number box beside a slider thumb (a Locator of [role=slider])."""
+    return thumb.locator("xpath=ancestor::div[contains(@class,'mantine-Flex-root')][1]"
+                         "//input[contains(@class,'NumberInput-input')]")
+
+
+def set_slider_number(thumb, value):
+    """Type a value into the number box beside a slider (no arrow keys: those also move viser's camera)."""
+    box = number_input(thumb)
+    box.fill(f"{value:g}")
+    box.press("Enter")

@@ -239,3 +239,35 @@ def test_sum_groups_and_valid_model_upload(page):
 
     press_slider(page, 0, "ArrowLeft", times=3)
     assert wait_change(page, derived_angles, before) != before
+
+
+def _sagittal_svg(page):
+    with page.expect_download(timeout=60000) as d:
+        page.get_by_role("button", name="SVG", exact=True).first.click()  # the sagittal figure's SVG
+    return open(d.value.path(), "rb").read()
+
+
+def test_capacity_colouring_follows_strength_on_a_fixed_scale(page):
+    from helpers import set_slider_number
+
+    page.locator("input[role=combobox][value='Support potential']").click()
+    page.get_by_role("option", name="Support capacity", exact=True).click()
+    wait_text(page, "Muscle colour: Support capacity")
+    text = body(page)
+    m = re.search(r"fixed symmetric scale \u00b1([\d.]+) m s\u207b\u00b2", text)
+    assert m and 1.0 < float(m.group(1)) < 100.0, "no capacity scale in m s^-2 in the legend"
+    assert "strength: nominal strength" in text
+    open_folder(page, "Capacity & strength")
+    # tibialis anterior: the largest support capacity at the initial posture (saturated red on this scale)
+    page.locator("input[role=combobox][value='quadriceps']").click()
+    page.get_by_role("option", name="dorsiflexors", exact=True).click()
+    page.wait_for_timeout(500)
+    svg0 = _sagittal_svg(page)
+    assert b"m s" in svg0  # the figure's colour bar is in m s^-2 too
+    set_slider_number(page.locator("[role=slider][aria-valuemin='-100']"), -100)
+    wait_text(page, "strength: dorsiflexors \u2212100%")
+    # the scale is fixed per model: a weaker group shows paler (here white), on the same scale
+    assert f"\u00b1{m.group(1)} m s\u207b\u00b2" in body(page)
+    svg1 = _sagittal_svg(page)
+    colours = lambda svg: set(re.findall(rb"stroke: ?(#[0-9a-f]{6})", svg))
+    assert colours(svg1) != colours(svg0), "the muscle colours did not follow the strength change"
