@@ -12,7 +12,7 @@ import pytest
 from PIL import Image
 
 from conftest import ROOT, free_port, open_page, start_server
-from helpers import canvas_png, derived_angles, image_srcs, press_slider, slider_values, wait_change
+from helpers import canvas_png, derived_angles, image_srcs, press_slider, set_slider_number, slider_values, wait_change
 
 
 def test_bad_model_is_one_line_exit_2():
@@ -58,10 +58,11 @@ def test_each_slider_updates_angles_scene_and_heatmap(page):
 def test_constraint_violation_is_shown(page):
     assert "Constraint violated" not in page.inner_text("body")
     # hip = theta2 + theta1 - tilt = 75 - 40 - 10 = 25 deg; lumbar = hip + theta3 = -125: flexion > 90
-    for i, key in ((0, "Home"), (1, "Home"), (2, "Home"), (3, "End")):
-        page.locator("[role=slider]").nth(i).focus()
-        page.keyboard.press(key)
-    page.wait_for_function("() => document.body.innerText.includes('Constraint violated')", timeout=10000)
+    # Typed into the number boxes, one at a time (key presses in a burst raced the updates).
+    for i, value in ((0, -40), (1, 75), (2, -150), (3, 10)):
+        set_slider_number(page.locator("[role=slider]").nth(i), value)
+        page.wait_for_timeout(150)
+    page.wait_for_function("() => document.body.innerText.includes('Constraint violated')", timeout=20000)
 
 
 def _download(page, button, timeout=60000):
