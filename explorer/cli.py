@@ -325,25 +325,20 @@ def cmd_check3d(args) -> None:
         print(f"{r['muscle']:14s}{1e3 * r['support_2d_pinned']:11.3f}{1e3 * r['support_2d_welded']:11.3f}{1e3 * r['support_3d']:9.3f}")
 
 
+def cmd_bench(args) -> None:
+    from .bench import run
+
+    run(args)
+
+
+COMMANDS = {"evaluate": cmd_evaluate, "grid": cmd_grid, "trial": cmd_trial, "compare": cmd_compare,
+            "search": cmd_search, "check3d": cmd_check3d, "bench": cmd_bench}
+
+
 def main(argv: list[str] | None = None) -> int:
     try:
         args = build_parser().parse_args(argv)
-        if args.command == "evaluate":
-            cmd_evaluate(args)
-        elif args.command == "grid":
-            cmd_grid(args)
-        elif args.command == "trial":
-            cmd_trial(args)
-        elif args.command == "compare":
-            cmd_compare(args)
-        elif args.command == "search":
-            cmd_search(args)
-        elif args.command == "check3d":
-            cmd_check3d(args)
-        elif args.command == "bench":
-            from .bench import run
-
-            run(args)
+        COMMANDS[args.command](args)
         return 0
     except (InputError, ModelError) as e:
         print(f"error: {e}", file=sys.stderr)

@@ -484,18 +484,22 @@ class Beyond:
                      + (" (group: sum)" if sg else "") + "; % of |A|, \u2014 where A is ~0.")
         self.compare.content = "\n".join(lines)
 
-    def _start_search(self):
-        self.search_btn.disabled = True
-        threading.Thread(target=self._search, daemon=True).start()
+    def _in_background(self, button, title: str, detail: str, what: str, fn):
+        """Run fn in a thread behind a loading notification, `button` disabled meanwhile."""
+        def job():
+            note = self.client.add_notification(title, detail, loading=True, with_close_button=False)
+            try:
+                self.s.guarded(what, fn)
+            finally:
+                note.remove()
+                button.disabled = False
 
-    def _search(self):
-        note = self.client.add_notification("Searching postures", "momentum-transfer grid", loading=True,
-                                            with_close_button=False)
-        try:
-            self.s.guarded("Posture search", self._search_inner)
-        finally:
-            note.remove()
-            self.search_btn.disabled = False
+        button.disabled = True
+        threading.Thread(target=job, daemon=True).start()
+
+    def _start_search(self):
+        self._in_background(self.search_btn, "Searching postures", "momentum-transfer grid", "Posture search",
+                            self._search_inner)
 
     def _search_inner(self):
         model, opts, _, _ = self.current()
@@ -619,17 +623,8 @@ class Beyond:
 
     # ------------------------------------------------------------ 3D check
     def _start_3d(self):
-        self.check3d.disabled = True
-        threading.Thread(target=self._run_3d, daemon=True).start()
-
-    def _run_3d(self):
-        note = self.client.add_notification("3D OpenSim", "computing the 3D potentials...", loading=True,
-                                            with_close_button=False)
-        try:
-            self.s.guarded("3D check", self._run_3d_inner)
-        finally:
-            note.remove()
-            self.check3d.disabled = False
+        self._in_background(self.check3d, "3D OpenSim", "computing the 3D potentials...", "3D check",
+                            self._run_3d_inner)
 
     def _run_3d_inner(self):
         model, opts, _, p = self.current()

@@ -15,7 +15,7 @@ import numpy as np
 
 import explorer
 
-from . import exporting, figures
+from . import exporting
 from .cache import Cache
 from .colors import QUANTITIES
 from .panel import Panel
