@@ -6,7 +6,7 @@ arms -> the 4-link model at that posture -> M, J, R -> M^-1 R and J M^-1 R.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
@@ -59,7 +59,7 @@ class Result:
     path_points: np.ndarray | None  # (N, P, 3) ground, pivot at the origin (None with paths=False)
     path_active: np.ndarray | None  # (N, P)
     path_start: np.ndarray  # (M,) first path point of each muscle
-    trunk: np.ndarray = field(default=None)  # (M,) bool: acts inside the rigid HAT
+    trunk: np.ndarray  # (M,) bool: acts inside the rigid HAT (zero potential by construction)
 
     @property
     def support(self) -> np.ndarray:
