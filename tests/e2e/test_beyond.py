@@ -9,10 +9,14 @@ import time
 import numpy as np
 import pytest
 
-from conftest import open_page, start_server
+from conftest import ROOT, open_page, start_server
 from helpers import derived_angles, slider_values, wait_change
 
-WALK_IK = "/work/shared/data/subject01_walk1_ik.mot"
+SHARED = ROOT.parent / "shared"  # beside the checkout, for developers and CI; absent elsewhere
+WALK_IK = str(SHARED / "data" / "subject01_walk1_ik.mot")
+GAIT2392_OSIM = str(SHARED / "models" / "gait2392_thelen2003muscle.osim")
+needs_shared = pytest.mark.skipif(not (SHARED / "data").exists() or not (SHARED / "models").exists(),
+                                  reason=f"{SHARED} not present")
 
 
 def body(page):
@@ -83,6 +87,7 @@ def test_play_and_pause(page):
     assert fps >= 5, f"playback at {fps} frames/s"
 
 
+@needs_shared
 def test_trial_upload_with_theta0(page, tmp_path):
     upload(page, "Load trial (.mot/.sto/.csv)", WALK_IK)
     wait_text(page, "subject01_walk1_ik", timeout=20000)
@@ -109,6 +114,7 @@ def test_trial_upload_with_theta0(page, tmp_path):
         assert abs(angles[name] - row[cols.index(col)]) <= 1.0, (name, angles[name], row[cols.index(col)])
 
 
+@needs_shared
 def test_launch_trial_flag_marks_stance(tmp_path, browser_context):
     p, url, _ = start_server(tmp_path, "--trial", WALK_IK)
     try:
@@ -189,7 +195,8 @@ def test_broken_model_upload_keeps_model(page, tmp_path):
     open_folder(page, "Model & groups")
     wait_text(page, "Model gait2354 (")
     upload(page, "Upload .osim", bad)
-    wait_text(page, "Model not loaded")
+    # The upload crosses the websocket in chunks: on a loaded 2-core machine it can take a while.
+    wait_text(page, "Model not loaded", timeout=45000)
     wait_text(page, "broken.osim was not loaded")
     text = body(page)
     assert "Still using gait2354" in text
@@ -224,6 +231,7 @@ def test_3d_check(page):
     assert secs < 30
 
 
+@needs_shared
 def test_sum_groups_and_valid_model_upload(page):
     open_folder(page, "Model & groups")
     wait_text(page, "Model gait2354 (")
@@ -232,7 +240,7 @@ def test_sum_groups_and_valid_model_upload(page):
         .locator("input[type=checkbox]").first.check()
     wait_text(page, "mean potential of the members")
     assert wait_change(page, fig4_src, fig0) != fig0, "Figure 4 did not regroup"
-    upload(page, "Upload .osim", "/work/shared/models/gait2392_thelen2003muscle.osim")
+    upload(page, "Upload .osim", GAIT2392_OSIM)
     wait_text(page, "Model gait2392_thelen2003muscle (", timeout=30000)
     before = derived_angles(page)
     from helpers import press_slider
