@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 
 from explorer.quantities import QUANTITIES
@@ -24,6 +26,14 @@ def legend_text(view) -> str:
     return (f"Muscle colour: **{q.label}** at this posture, {scale}; beyond it saturates. Red +, blue \u2212. "
             f"White spheres: joints; green: segment COMs; orange: whole-body COM; purple arrow: COM "
             f"acceleration of the selected muscle (direction).")
+
+
+@lru_cache(maxsize=32)
+def legend_strip(limit: float, label: str, unit: str) -> np.ndarray:
+    """The colour bar image (±limit, display units), drawn once for every tab showing the same scale."""
+    img = figures.to_rgba(figures.colorbar_strip(limit, unit, label, 4.0))
+    img.flags.writeable = False  # shared by the tabs: read-only
+    return img
 
 
 class ColouringPanel:
@@ -77,7 +87,7 @@ class ColouringPanel:
         key = (round(view.limit * q.scale, 12), q.label)
         if key != self._legend_key:
             self._legend_key = key
-            self.legend_img.image = figures.to_rgba(figures.colorbar_strip(view.limit * q.scale, q.unit, q.label, 4.0))
+            self.legend_img.image = legend_strip(*key, q.unit)
         text = legend_text(view)
         if self.legend is not None and self.legend.content != text:
             self.legend.content = text

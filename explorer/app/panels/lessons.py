@@ -3,6 +3,7 @@ tab's step, or the presenter's when following). The state applies each step; thi
 
 from __future__ import annotations
 
+from functools import lru_cache
 from pathlib import Path
 
 from explorer import lessons
@@ -11,13 +12,20 @@ NONE = "(choose a lesson)"
 
 
 def bundled_titles() -> dict[str, Path]:
+    """{title: path} of the bundled lessons, read once per version of the files (not once per tab)."""
+    files = tuple((p, p.stat().st_mtime_ns) for p in lessons.bundled_lessons())
+    return dict(_titles(files))
+
+
+@lru_cache(maxsize=2)
+def _titles(files) -> tuple:
     out = {}
-    for p in lessons.bundled_lessons():
+    for p, _ in files:
         try:
             out[lessons.read_lesson(p).title] = p
         except lessons.LessonError:  # a broken bundled file is a test failure, not a dead panel
             continue
-    return out
+    return tuple(out.items())
 
 
 class LessonsPanel:

@@ -163,13 +163,19 @@ class TrialPanel:
         key = (self.raster_key, self.window.value, id(ores))
         if key == self.spread_key:
             return
-        main = fig4.figure4(res, reps, window=self.window.value)
-        other, note = {}, ""
+        window, other_trial = self.window.value, self.other
+        note = ""
         if ores is not None:
-            oreps = trials.repetitions(self.other, ores)
-            other = {self.other.name: fig4.figure4(ores, oreps, window=self.window.value)}
-            note = f" Dashed: **{self.other.name}**, {oreps.count} repetitions."
-        self.spread.image = spread_image(main, other, t.name, f"{t.name}: {self.window.value}")
+            oreps = trials.repetitions(other_trial, ores)
+            note = f" Dashed: **{other_trial.name}**, {oreps.count} repetitions."
+
+        def make():  # the same trial, window and overlay look the same in every tab: drawn once for all
+            main = fig4.figure4(res, reps, window=window)
+            other = {} if ores is None else {other_trial.name: fig4.figure4(ores, oreps, window=window)}
+            return spread_image(main, other, t.name, f"{t.name}: {window}")
+
+        self.spread.image = s.cache.shared(("spread", id(t), id(res), id(reps), window, id(ores)), make,
+                                           owner=(t, res, reps, ores))
         self.spread_key = key
         self.spread_note.content = (f"Figure 4, mean \u00b1 SD over **{reps.count} repetitions** of {t.name} "
                                     f"(0\u2013100 % of {self.window.value}).{note}" if reps.count else
