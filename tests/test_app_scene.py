@@ -174,3 +174,20 @@ def test_bones_are_see_through_unless_made_opaque(gait2354):
     assert all(n.opacity is None for n in bones)
     sc.set_bones_opaque(False)
     assert all(n.opacity == BONE_OPACITY for n in bones)
+
+
+def test_muscle_segments_cover_leading_inactive_points_and_skip_muscles_with_none():
+    """Every muscle at once (no loop): a muscle's leading inactive points sit on its first active point, later
+    ones on the previous active point, a muscle with no active point (or a single point) draws nothing."""
+    from types import SimpleNamespace
+
+    pts = np.arange(24, dtype=float).reshape(1, 8, 3)
+    active = np.array([[False, True, False, True, False, False, True, True]])
+    res = SimpleNamespace(path_points=pts, path_active=active, path_start=np.array([0, 4, 6, 7]),
+                          muscles=["a", "b", "c", "d"])
+    segs, owner = sagittal_muscles(res)
+    p = pts[0]
+    # a: points 0..3 drawn as 1, 1, 1, 3; b (4, 5) inactive: nothing; c (6) and d (7): one point each, nothing
+    expect = np.array([[p[1], p[1]], [p[1], p[1]], [p[1], p[3]]])
+    assert np.array_equal(owner, [0, 0, 0])
+    assert np.array_equal(segs, expect.astype(np.float32))

@@ -15,6 +15,7 @@ import viser
 import viser.transforms as tf
 
 from .colors import to_rgb
+from .scene_wire import send
 from .joint_arcs import SEGMENTS as _ARC_SEGMENTS
 from .view_geometry import CAMERA_FOV, PLANE_Z, framing, nearest_segment, ribbons, sagittal_muscles
 
@@ -83,7 +84,7 @@ class Scene:
         if old is not None and _same(old, value):
             return
         self._sent[key] = value.copy() if isinstance(value, np.ndarray) else value
-        setattr(handle, prop, value)
+        send(handle, prop, value)
 
     def _make_muscles(self, segments: int):
         """The muscle lines, one buffer of `segments` segments for the model (its length never changes),

@@ -104,23 +104,23 @@ def meshes_for(cache, bodies) -> dict:
 def sagittal_muscles(res, i=0):
     """(S, 2, 3) segments of every muscle path at posture i with a fixed count per model: an inactive
     (conditional) path point sits on the previous active one, so its segments have zero length instead
-    of disappearing (the line buffer keeps its length); and (S,) the muscle index of each segment."""
-    pts = res.path_points[i].astype(np.float32)
-    active = res.path_active[i]
-    starts = list(res.path_start) + [pts.shape[0]]
-    segs, owner = [], []
-    for m in range(len(res.muscles)):
-        p = pts[starts[m]:starts[m + 1]].copy()
-        a = active[starts[m]:starts[m + 1]]
-        if not a.any() or len(p) < 2:
-            continue
-        idx = np.where(a, np.arange(len(p)), -1)
-        idx = np.maximum.accumulate(idx)
-        idx[idx < 0] = int(np.argmax(a))  # leading inactive points: on the first active one
-        p = p[idx]
-        segs.append(np.stack([p[:-1], p[1:]], axis=1))
-        owner.append(np.full(len(p) - 1, m))
-    return np.concatenate(segs), np.concatenate(owner)
+    of disappearing (the line buffer keeps its length); and (S,) the muscle index of each segment.
+    Every muscle at once (no loop over muscles: this runs on every posture update of every tab)."""
+    pts = res.path_points[i]
+    active = np.asarray(res.path_active[i], bool)
+    n = pts.shape[0]
+    starts = np.asarray(res.path_start, int)
+    counts = np.diff(np.append(starts, n))
+    muscle = np.repeat(np.arange(len(starts)), counts)  # (P,) the muscle of each path point
+    first = starts[muscle]  # (P,) the muscle's first point
+    j = np.arange(n)
+    last_on = np.maximum.accumulate(np.where(active, j, -1))  # the last active point at or before j
+    next_on = np.minimum.accumulate(np.where(active, j, n)[::-1])[::-1]  # the first active at or after j
+    idx = np.where(last_on >= first, last_on, next_on)  # leading inactive points: on the muscle's first active
+    drawn = np.bincount(muscle, weights=active, minlength=len(starts)) > 0  # muscles with an active point
+    seg = np.flatnonzero((muscle[:-1] == muscle[1:]) & drawn[muscle[:-1]])  # segment (j, j + 1) inside a muscle
+    p = pts.astype(np.float32)
+    return np.stack([p[idx[seg]], p[idx[seg + 1]]], axis=1), muscle[seg]
 
 
 def ribbons(segs, width):

@@ -1,0 +1,96 @@
+"""explorer/app/scene_wire.py: a change sent the fast way is the very message viser's own setter sends, and
+the handle reads back what the browser was sent."""
+
+import socket
+
+import numpy as np
+import pytest
+import viser
+
+from explorer.app.scene_wire import send
+
+
+def _port():
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture(scope="module")
+def server():
+    srv = viser.ViserServer(host="127.0.0.1", port=_port(), verbose=False)
+    yield srv
+    srv.stop()
+
+
+def _capture(api):
+    sent = []
+    orig = api._websock_interface.queue_message
+    api._websock_interface.queue_message = lambda m: (sent.append(m), orig(m))
+    return sent, lambda: setattr(api._websock_interface, "queue_message", orig)
+
+
+def _fields(m):
+    d = {k: v for k, v in vars(m).items() if k not in ("name", "_cached_redundancy_key")}
+    return type(m).__name__, {k: (v.tolist() if isinstance(v, np.ndarray) else
+                                  {kk: np.asarray(vv).tolist() for kk, vv in v.items()} if isinstance(v, dict) else v)
+                              for k, v in d.items()}
+
+
+CASES = [
+    ("icosphere", "position", np.array([0.1, 0.2, 0.3])),
+    ("icosphere", "wxyz", np.array([np.cos(0.2), 0.0, np.sin(0.2), 0.0])),
+    ("lines", "points", np.arange(18, dtype=np.float64).reshape(3, 2, 3) / 10),
+    ("lines", "colors", np.arange(18, dtype=np.uint8).reshape(3, 2, 3) * 10),
+    ("mesh", "vertices", np.arange(12, dtype=np.float32).reshape(4, 3) / 7),
+    ("label", "position", (0.5, 0.25, 0.0)),
+]
+
+
+def _make(scene, kind, name):
+    if kind == "icosphere":
+        return scene.add_icosphere(name, radius=0.02)
+    if kind == "lines":
+        return scene.add_line_segments(name, np.zeros((3, 2, 3)), np.zeros((3, 2, 3), np.uint8))
+    if kind == "mesh":
+        return scene.add_mesh_simple(name, np.zeros((4, 3), np.float32), np.array([[0, 1, 2], [0, 2, 3]], np.uint32))
+    return scene.add_label(name, "x", position=(0, 0, 0))
+
+
+@pytest.mark.parametrize("kind, prop, value", CASES)
+def test_send_queues_what_the_viser_setter_queues(server, kind, prop, value):
+    a, b = _make(server.scene, kind, f"/a_{kind}_{prop}"), _make(server.scene, kind, f"/b_{kind}_{prop}")
+    sent, undo = _capture(server.scene)
+    try:
+        setattr(a, prop, value)
+        send(b, prop, value)
+    finally:
+        undo()
+    assert len(sent) == 2
+    assert _fields(sent[0]) == _fields(sent[1])
+    assert sent[1].name == b.name
+    assert np.array_equal(getattr(a, prop), getattr(b, prop))
+    assert np.asarray(getattr(b, prop)).dtype == np.asarray(getattr(a, prop)).dtype
+
+
+def test_the_wire_copy_is_not_the_handles_own(server):
+    """A later change of the handle's value (viser updates same-shape arrays in place) cannot alter a
+    message still waiting to be serialised, nor can the caller's array."""
+    h = _make(server.scene, "lines", "/c_lines")
+    sent, undo = _capture(server.scene)
+    value = np.ones((3, 2, 3))
+    try:
+        send(h, "points", value)
+    finally:
+        undo()
+    wire = sent[0].updates["points"]
+    h.points[:] = 5.0
+    value[:] = 7.0
+    assert np.all(wire == 1.0)
+
+
+def test_a_removed_node_is_refused_as_viser_refuses_it(server):
+    h = _make(server.scene, "icosphere", "/d_ico")
+    h.remove()
+    with pytest.raises(RuntimeError):
+        send(h, "position", (1.0, 2.0, 3.0))
