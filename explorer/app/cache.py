@@ -5,6 +5,7 @@ from __future__ import annotations
 import logging
 import threading
 import time
+import weakref
 from collections import OrderedDict
 from dataclasses import dataclass
 
@@ -16,7 +17,7 @@ from explorer.grid import axis_values, full_grid
 log = logging.getLogger("explorer.app")
 
 AXES = ("theta1", "theta2", "theta3", "pelvic_tilt")
-SHARED = 24  # shared rasters and trial evaluations per model (a raster is ~1-2 MB)
+SHARED = 8  # shared rasters and trial evaluations kept per model (a raster is ~0.5-1 MB), more while tabs hold them
 
 
 @dataclass(frozen=True, eq=False)
@@ -47,16 +48,20 @@ class Cache:
         self.meshes: dict = {}  # body -> (vertices, faces) for display, or None (see view_geometry)
         self._strength: dict = {}  # (id(grid), strength) -> GridData with its capacities at that strength
         self._shared: OrderedDict = OrderedDict()  # key -> (owner, value), see shared()
+        self._weak: dict = {}  # key -> (weak owner, weak value): older shared values, while a tab holds them
         self._making: dict = {}  # key -> Event, while one tab makes it
         self._outliners: dict = {}  # rotation step -> the model's sagittal bone outliner
 
     def shared(self, key, make, owner=None):
         """A read-only value made once per key for every tab of this model (e.g. a figure raster, a trial's
-        evaluation): tabs asking at the same time wait for the one that makes it; the newest SHARED kept.
+        evaluation): tabs asking at the same time wait for the one that makes it. The SHARED most recent are
+        kept; older ones only while a tab still holds them (a class that leaves leaves no figures behind).
         `owner`: an object the key names by id(), kept with the value so that the id cannot be reused."""
         while True:
             with self._lock:
                 hit = self._shared.get(key)
+                if hit is None:
+                    hit = self._revive(key)
                 if hit is not None and _same_objects(hit[0], owner):
                     self._shared.move_to_end(key)
                     return hit[1]
@@ -71,12 +76,28 @@ class Cache:
                 self._shared[key] = (owner, value)
                 self._shared.move_to_end(key)
                 while len(self._shared) > SHARED:
-                    self._shared.popitem(last=False)
+                    old, (o, v) = self._shared.popitem(last=False)
+                    try:
+                        self._weak[old] = (_weak(o), weakref.ref(v))
+                    except TypeError:  # a value that takes no weak reference (a tuple) is simply dropped
+                        pass
+                self._weak = {k: w for k, w in self._weak.items() if w[1]() is not None}
             return value
         finally:
             with self._lock:
                 self._making.pop(key, None)
             ev.set()
+
+    def _revive(self, key):
+        """An older shared value that some tab still holds: back among the recent ones (lock held)."""
+        w = self._weak.pop(key, None)
+        if w is None:
+            return None
+        owner, value = _strong(w[0]), w[1]()
+        if value is None or owner is _GONE:
+            return None
+        self._shared[key] = (owner, value)
+        return owner, value
 
     def outliner(self, bodies, rotation_step: float = 0.0):
         """The model's sagittal bone outliner (full-resolution meshes, outlines cached), built once."""
@@ -192,6 +213,27 @@ class Caches:
             while len(self._recent) > self.keep:
                 self._recent.popitem(last=False)
             return self._recent[key]
+
+
+_GONE = object()
+
+
+def _weak(owner):
+    """A weak form of a shared value's owner (None, an object, or a tuple of them)."""
+    if isinstance(owner, tuple):
+        return tuple(_weak(o) for o in owner)
+    return None if owner is None else weakref.ref(owner)
+
+
+def _strong(w):
+    """The owner back from _weak, or _GONE if any part of it no longer exists."""
+    if isinstance(w, tuple):
+        parts = tuple(_strong(x) for x in w)
+        return _GONE if any(p is _GONE for p in parts) else parts
+    if w is None:
+        return None
+    o = w()
+    return _GONE if o is None else o
 
 
 def _same_objects(a, b) -> bool:
