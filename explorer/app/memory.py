@@ -10,8 +10,10 @@ import gc
 import logging
 
 log = logging.getLogger("explorer.app")
-M_ARENA_MAX = -8  # glibc mallopt parameter
-ARENAS = 2
+M_ARENA_MAX = -8  # glibc mallopt parameters
+M_MMAP_THRESHOLD = -3
+ARENAS = 1
+MMAP_THRESHOLD = 64 * 1024  # bytes: larger blocks (images, scene buffers) are mapped, and unmapped when freed
 
 
 def _libc():
@@ -26,8 +28,12 @@ def _libc():
 _LIBC = _libc()
 
 
-def limit_arenas(n: int = ARENAS) -> bool:
-    return bool(_LIBC is not None and _LIBC.mallopt(M_ARENA_MAX, n))
+def limit_arenas(n: int = ARENAS, mmap_threshold: int = MMAP_THRESHOLD) -> bool:
+    """At most n arenas; blocks over `mmap_threshold` bytes always mapped (glibc otherwise raises the
+    threshold after each large free, and large blocks then fragment the heap for good)."""
+    if _LIBC is None:
+        return False
+    return bool(_LIBC.mallopt(M_ARENA_MAX, n)) and bool(_LIBC.mallopt(M_MMAP_THRESHOLD, mmap_threshold))
 
 
 def give_back() -> None:
