@@ -188,8 +188,9 @@ class Scene:
             cam.look_at = look
 
     # ------------------------------------------------------------ one posture
-    def show(self, view, arrow_on: bool = True):
-        """Place everything at posture 0 of the view's result; colour muscles by its values."""
+    def show(self, view, arrow_on: bool = True, pick: bool = True):
+        """Place everything at posture 0 of the view's result; colour muscles by its values. `pick`: move the
+        invisible click band too (else `update_pick` later: clicks find the muscle from the lines drawn)."""
         res, selected, limit = view.result, view.selected, view.limit
         pm = res.planar
         with self.client.atomic():
@@ -210,7 +211,8 @@ class Scene:
             self._set(self.body_com, "position", com)
             segs, owner = sagittal_muscles(res)
             self._drawn = (segs, owner, list(res.muscles))
-            self._set(self.pick, "vertices", ribbons(segs + np.array([0, 0, 0.003], np.float32), PICK_WIDTH)[0])
+            if pick:
+                self.update_pick()
             rgb = to_rgb(view.values, limit)[owner]
             if getattr(view, "hidden", False):  # predict, then reveal: no colour gives the answer away
                 rgb = np.full_like(rgb, HIDDEN_COLOR)
@@ -219,6 +221,12 @@ class Scene:
             self._set(self.muscles, "colors", np.stack([rgb, rgb], axis=1))
             self._show_selected(res, segs, owner, rgb, selected)
             self._show_arrow(res, com, selected, limit, arrow_on and not getattr(view, "hidden", False))
+
+    def update_pick(self):
+        """The invisible click band over the muscle lines last shown."""
+        drawn = self._drawn
+        if drawn is not None:
+            self._set(self.pick, "vertices", ribbons(drawn[0] + np.array([0, 0, 0.003], np.float32), PICK_WIDTH)[0])
 
     def _show_selected(self, res, segs, owner, rgb, selected):
         if selected not in res.muscles:

@@ -6,6 +6,7 @@ from __future__ import annotations
 from explorer import joint_accelerations as ja
 from explorer.explain import format_number
 
+from ..jobs import Latest
 from ..joint_arcs import arcs
 from ..view_geometry import PLANE_Z
 
@@ -28,28 +29,40 @@ def table_markdown(t) -> str:
 
 
 class JointAccelerationsPanel:
+    """The table sits in a collapsed folder: redrawn once a burst of slider moves settles (paced with the
+    other side-panel redraws); the arcs are part of the 3D view and follow every posture at once."""
+
     def __init__(self, gui, state, report, scene):
         self.state, self.scene = state, scene
         with gui.add_folder("Joint accelerations", expand_by_default=False):
             self.table = gui.add_markdown("")
             self.arcs = gui.add_checkbox("Arcs at the joints (3D view)", False,
                                          hint="Also shown whenever the muscles are coloured by an induced acceleration")
-            self.arcs.on_update(lambda _: report.guard("Joint accelerations", self._draw, state.view))
+            self.arcs.on_update(lambda _: report.guard("Joint accelerations", self._draw_arcs, state.view))
+        self._job = Latest(lambda: self._show_table(state.view), 0.15, report, "Joint accelerations",
+                           alive=lambda: not state.closed)
         state.subscribe("view", self._draw)
-        self._draw(state.view)
+        self._show_table(state.view)
+        self._draw_arcs(state.view)
 
     def _draw(self, view):
+        self._draw_arcs(view)
+        self._job.request()
+
+    def _show_table(self, view):
         res, muscle = view.result, view.selected
         if view.hidden or muscle not in res.muscles:
             text = HIDDEN if view.hidden else ""
-            if self.table.content != text:
-                self.table.content = text
-            self.scene.show_joint_arcs(None, None, None)
-            return
-        text = table_markdown(ja.table(res, muscle))
+        else:
+            text = table_markdown(ja.table(res, muscle))
         if self.table.content != text:
             self.table.content = text
-        if self.arcs.value or view.quantity.key.startswith("induced_acceleration_"):
+
+    def _draw_arcs(self, view):
+        res, muscle = view.result, view.selected
+        shown = not view.hidden and muscle in res.muscles and (
+            self.arcs.value or view.quantity.key.startswith("induced_acceleration_"))
+        if shown:
             self.scene.show_joint_arcs(*arcs(res, muscle, z=PLANE_Z + 0.03))
         else:
             self.scene.show_joint_arcs(None, None, None)
