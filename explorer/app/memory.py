@@ -8,6 +8,8 @@ import ctypes
 import ctypes.util
 import gc
 import logging
+import threading
+import time
 
 log = logging.getLogger("explorer.app")
 M_ARENA_MAX = -8  # glibc mallopt parameters
@@ -41,6 +43,32 @@ def give_back() -> None:
     gc.collect()
     if _LIBC is not None:
         _LIBC.malloc_trim(0)
+
+
+GIVE_BACK_AFTER_S = (1.0, 3.0, 10.0)
+
+
+class Later:
+    """give_back() after each of `delays` seconds (a daemon thread), until cancelled."""
+
+    def __init__(self, delays=()):
+        self._cancel = threading.Event()
+        if delays:
+            threading.Thread(target=self._run, args=(tuple(delays),), daemon=True, name="give-back").start()
+
+    def _run(self, delays):
+        t0 = time.monotonic()
+        for d in delays:
+            if self._cancel.wait(max(0.0, t0 + d - time.monotonic())):
+                return
+            give_back()
+
+    def cancel(self) -> None:
+        self._cancel.set()
+
+
+def give_back_later(delays=GIVE_BACK_AFTER_S) -> Later:
+    return Later(delays)
 
 
 def rss_mb() -> float | None:

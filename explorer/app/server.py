@@ -65,7 +65,7 @@ class App:
         self._gone: set[int] = set()  # clients that left, possibly while their tab was being built
         self._building = 0
         self._tabs_lock = threading.Lock()
-        self._trim = threading.Timer(0, lambda: None)
+        self._trim = memory.Later()
         memory.limit_arenas()
         self.lesson = lesson  # --lesson: loaded in every new tab
         self.classroom = Classroom(code, presenter_from_loopback=presenter)  # its code is printed at start
@@ -143,13 +143,12 @@ class App:
 
     def _forget(self, cid):
         """After a tab is closed: its id leaves the left-clients set; free memory goes back to the system
-        once the disconnects of a class leaving have settled."""
+        once the disconnects of a class leaving have settled (and again later: a closed tab's last
+        references, e.g. a redraw still waiting for the budget, go a few seconds after it closed)."""
         with self._tabs_lock:
             self._gone.discard(cid)
             self._trim.cancel()
-            self._trim = threading.Timer(1.0, memory.give_back)
-            self._trim.daemon = True
-            self._trim.start()
+            self._trim = memory.give_back_later()
 
     def _address(self, client_id) -> str:
         """The tab's remote IP (for --presenter: the first tab from 127.0.0.1); '' when viser does not say."""
