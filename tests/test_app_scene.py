@@ -47,6 +47,9 @@ class FakeScene:
     def add_icosphere(self, name, **k):
         return self._add("sphere", name)
 
+    def add_batched_meshes_simple(self, name, vertices, faces, batched_wxyzs, batched_positions, **k):
+        return self._add("batched", name, batched_positions=np.asarray(batched_positions), **k)
+
     def add_label(self, name, text, position, visible=True):
         return self._add("label", name, text=text, position=position, visible=visible)
 

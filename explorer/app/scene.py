@@ -33,6 +33,11 @@ POLY_COLOR = (0, 110, 110)
 HIDDEN_COLOR = (150, 150, 150)
 ARC_COLOR = (200, 90, 0)
 ARC_SEGMENTS = _ARC_SEGMENTS + 2  # the arc and its arrowhead
+MARKER_RADII = np.array([0.022] * 4 + [0.018] * 4 + [0.032], np.float32)  # m: joints, segment COMs, body COM
+# viser's per-instance colours reach the shader as linear values (a node's own colour is converted from sRGB
+# first): given linearised, the markers look exactly as the spheres of one colour each did
+_SRGB = np.array([JOINT_COLOR] * 4 + [COM_COLOR] * 4 + [BODY_COM_COLOR], float) / 255
+MARKER_COLORS = np.round(255 * np.where(_SRGB <= 0.04045, _SRGB / 12.92, ((_SRGB + 0.055) / 1.055) ** 2.4)).astype(np.uint8)
 WIDTHS = {"links": 0.015, "muscles": 0.012, "muscle_edges": 0.017, "highlight_edge": 0.032, "highlight": 0.02,
           "floor": 0.012}
 
@@ -48,10 +53,11 @@ class Scene:
         z = np.zeros((1, 2, 3), np.float32)
         self.floor = self._lines("/floor", np.array([[[-1.2, 0, PLANE_Z], [0.6, 0, PLANE_Z]]]), (90, 90, 90), "floor")
         self.links = self._lines("/model/links", np.repeat(z, 4, 0), LINK_COLOR, "links")
-        self.joints = [s.add_icosphere(f"/model/joint{j}", radius=0.022, color=JOINT_COLOR, subdivisions=2)
-                       for j in range(4)]
-        self.coms = [s.add_icosphere(f"/model/com{j}", radius=0.018, color=COM_COLOR, subdivisions=2) for j in range(4)]
-        self.body_com = s.add_icosphere("/model/body_com", radius=0.032, color=BODY_COM_COLOR, subdivisions=3)
+        # pivot, A, K, H; the four segment COMs; the whole-body COM: one node, one message per posture
+        v, f = _unit_sphere()
+        self.markers = s.add_batched_meshes_simple(
+            "/model/markers", v, f, batched_wxyzs=np.tile([1.0, 0.0, 0.0, 0.0], (9, 1)),
+            batched_positions=np.zeros((9, 3)), batched_scales=MARKER_RADII, batched_colors=MARKER_COLORS, lod="off")
         # Each muscle over a slightly thicker dark edge set just behind it (away from the +Z camera), so
         # near-zero (white) muscles stay visible on the white background.
         self.muscles = self.muscle_edges = self.pick = None
@@ -204,11 +210,9 @@ class Scene:
             chain = np.concatenate([pm.joints[0], pm.link_com[0, 3:4]])  # pivot, A, K, H, HAT COM
             p3 = np.concatenate([chain, np.full((5, 1), PLANE_Z)], axis=1)
             self._set(self.links, "points", np.stack([p3[:-1], p3[1:]], axis=1).astype(np.float32))
-            for k in range(4):
-                self._set(self.joints[k], "position", p3[k])
-                self._set(self.coms[k], "position", np.array([*pm.link_com[0, k], PLANE_Z + 0.01]))
             com = np.array([*res.com[0], PLANE_Z + 0.02])
-            self._set(self.body_com, "position", com)
+            coms = np.concatenate([pm.link_com[0, :4], np.full((4, 1), PLANE_Z + 0.01)], axis=1)
+            self._set(self.markers, "batched_positions", np.concatenate([p3[:4], coms, com[None]]).astype(np.float32))
             segs, owner = sagittal_muscles(res)
             self._drawn = (segs, owner, list(res.muscles))
             if pick:
@@ -298,3 +302,11 @@ def _same(a, b) -> bool:
         # (max |a - b|: a tenth of np.allclose's cost, and this runs ~30 times per posture update)
         return a.shape == b.shape and (a.size == 0 or float(np.abs(a - b).max()) <= 1e-9)
     return a == b
+
+
+def _unit_sphere():
+    """A unit icosphere (three subdivisions, as the body COM was drawn): (V, 3) float32, (F, 3) uint32."""
+    import trimesh
+
+    m = trimesh.creation.icosphere(subdivisions=3, radius=1.0)
+    return np.asarray(m.vertices, np.float32), np.asarray(m.faces, np.uint32)
