@@ -25,3 +25,9 @@ def to_rgb(values: np.ndarray, limit: float) -> np.ndarray:
     t = np.clip((np.asarray(values, dtype=float) / limit + 1.0) * 0.5, 0.0, 1.0)
     idx = np.nan_to_num(t * 255, nan=127.5).round().astype(int)
     return _LUT[idx]
+
+
+def srgb_to_linear(rgb) -> np.ndarray:
+    """(..., 3) sRGB 0-255 -> the same colours as linear-light 0-255 uint8 (the sRGB transfer curve)."""
+    c = np.asarray(rgb, float) / 255
+    return np.round(255 * np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)).astype(np.uint8)

@@ -53,8 +53,10 @@ class Later:
 
     def __init__(self, delays=()):
         self._cancel = threading.Event()
+        self.thread = None
         if delays:
-            threading.Thread(target=self._run, args=(tuple(delays),), daemon=True, name="give-back").start()
+            self.thread = threading.Thread(target=self._run, args=(tuple(delays),), daemon=True, name="give-back")
+            self.thread.start()
 
     def _run(self, delays):
         t0 = time.monotonic()

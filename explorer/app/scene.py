@@ -14,10 +14,10 @@ import numpy as np
 import viser
 import viser.transforms as tf
 
-from .colors import to_rgb
+from .colors import srgb_to_linear, to_rgb
 from .scene_wire import send
 from .joint_arcs import SEGMENTS as _ARC_SEGMENTS
-from .view_geometry import CAMERA_FOV, PLANE_Z, framing, nearest_segment, ribbons, sagittal_muscles
+from .view_geometry import CAMERA_FOV, PLANE_Z, framing, nearest_segment, ribbons, sagittal_muscles, unit_sphere
 
 PICK_WIDTH = 0.03  # m: the invisible clickable band along each muscle line
 PICK_TOLERANCE = 0.03  # m: a click farther than this from every muscle line selects nothing
@@ -36,8 +36,7 @@ ARC_SEGMENTS = _ARC_SEGMENTS + 2  # the arc and its arrowhead
 MARKER_RADII = np.array([0.022] * 4 + [0.018] * 4 + [0.032], np.float32)  # m: joints, segment COMs, body COM
 # viser's per-instance colours reach the shader as linear values (a node's own colour is converted from sRGB
 # first): given linearised, the markers look exactly as the spheres of one colour each did
-_SRGB = np.array([JOINT_COLOR] * 4 + [COM_COLOR] * 4 + [BODY_COM_COLOR], float) / 255
-MARKER_COLORS = np.round(255 * np.where(_SRGB <= 0.04045, _SRGB / 12.92, ((_SRGB + 0.055) / 1.055) ** 2.4)).astype(np.uint8)
+MARKER_COLORS = srgb_to_linear([JOINT_COLOR] * 4 + [COM_COLOR] * 4 + [BODY_COM_COLOR])
 WIDTHS = {"links": 0.015, "muscles": 0.012, "muscle_edges": 0.017, "highlight_edge": 0.032, "highlight": 0.02,
           "floor": 0.012}
 
@@ -54,7 +53,7 @@ class Scene:
         self.floor = self._lines("/floor", np.array([[[-1.2, 0, PLANE_Z], [0.6, 0, PLANE_Z]]]), (90, 90, 90), "floor")
         self.links = self._lines("/model/links", np.repeat(z, 4, 0), LINK_COLOR, "links")
         # pivot, A, K, H; the four segment COMs; the whole-body COM: one node, one message per posture
-        v, f = _unit_sphere()
+        v, f = unit_sphere()
         self.markers = s.add_batched_meshes_simple(
             "/model/markers", v, f, batched_wxyzs=np.tile([1.0, 0.0, 0.0, 0.0], (9, 1)),
             batched_positions=np.zeros((9, 3)), batched_scales=MARKER_RADII, batched_colors=MARKER_COLORS, lod="off")
@@ -303,10 +302,3 @@ def _same(a, b) -> bool:
         return a.shape == b.shape and (a.size == 0 or float(np.abs(a - b).max()) <= 1e-9)
     return a == b
 
-
-def _unit_sphere():
-    """A unit icosphere (three subdivisions, as the body COM was drawn): (V, 3) float32, (F, 3) uint32."""
-    import trimesh
-
-    m = trimesh.creation.icosphere(subdivisions=3, radius=1.0)
-    return np.asarray(m.vertices, np.float32), np.asarray(m.faces, np.uint32)

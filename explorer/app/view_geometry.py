@@ -155,3 +155,11 @@ def nearest_segment(segs, origin, direction):
     dist = np.where(t > 0, np.linalg.norm(a + u[:, None] * ab - q, axis=1), np.inf)
     k = int(np.argmin(dist))
     return None if not np.isfinite(dist[k]) else (k, float(dist[k]))
+
+
+def unit_sphere():
+    """A unit icosphere (three subdivisions, as the body COM was drawn): (V, 3) float32, (F, 3) uint32."""
+    import trimesh
+
+    m = trimesh.creation.icosphere(subdivisions=3, radius=1.0)
+    return np.asarray(m.vertices, np.float32), np.asarray(m.faces, np.uint32)

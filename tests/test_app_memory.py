@@ -1,0 +1,32 @@
+"""explorer/app/memory.py: free memory handed back after tabs leave, more than once (late references)."""
+
+import threading
+
+from explorer.app import memory
+
+
+def test_give_back_runs_after_each_delay_until_cancelled(monkeypatch):
+    calls = []
+    done = threading.Event()
+
+    def fake():
+        calls.append(1)
+        if len(calls) == 3:
+            done.set()
+
+    monkeypatch.setattr(memory, "give_back", fake)
+    memory.Later((0.0, 0.01, 0.02))
+    assert done.wait(10)
+    assert len(calls) == 3
+
+    calls.clear()
+    later = memory.Later((0.2,))
+    later.cancel()  # cancelled before its delay: the thread ends at once, without giving back
+    later.thread.join(10)
+    assert not later.thread.is_alive() and calls == []
+
+
+def test_arenas_and_mmap_threshold_are_set_where_glibc_is():
+    assert memory.limit_arenas() is (memory._LIBC is not None)
+    memory.give_back()  # never fails, with or without glibc
+    assert memory.rss_mb() is None or memory.rss_mb() > 0
