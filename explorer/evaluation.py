@@ -12,7 +12,7 @@ from typing import Iterator
 
 import numpy as np
 
-from . import kinematics, muscles, planar, potentials, posture, sagittal
+from . import distinct_poses, kinematics, muscles, planar, potentials, posture, sagittal
 from .contact import Contact
 from .errors import InputError
 from .model import Model
@@ -148,8 +148,8 @@ def evaluate(model: Model, postures, pivot: str = "B", bilateral: bool = False, 
         geom = muscles.muscle_geometry(sk, ps, poses, q, wrt)
         lengths, arms, points, active = geom.lengths, geom.moment_arms, geom.points, geom.active
     else:  # many postures: each muscle once per distinct pose of the joints it crosses
-        poses = kinematics.forward_kinematics_distinct(sk, q)
-        lengths, arms = muscles.lengths_and_moment_arms(sk, ps, q, wrt)
+        poses = distinct_poses.forward_kinematics_distinct(sk, q)
+        lengths, arms = distinct_poses.lengths_and_moment_arms(sk, ps, q, wrt)
     pm = planar.planar_model(sk, poses, landmarks, opts.contact, opts.bilateral)
     jv = planar.link_com_jacobians(pm)
     mm = planar.mass_matrix(pm, jv)

@@ -244,53 +244,6 @@ class PolynomialFunction:
         return len(self.coefficients) == 1 or not any(self.coefficients[:-1])
 
 
-def value_and_derivative(f, x):
-    """f(x) and f'(x) for any of the functions here."""
-    if hasattr(f, "value_and_derivative"):
-        return f.value_and_derivative(x)
-    return f(x), f.derivative(x)
-
-
-@dataclass(frozen=True, eq=False)
-class SplineBank:
-    """Several cubic splines of one variable evaluated together (e.g. a moving point's x and y,
-    and another point's): one interval search and one polynomial pass for all of them, with the
-    very arithmetic of each spline's own `value_and_derivative`."""
-
-    knots: np.ndarray  # (F, K) each spline's knots, padded with +inf
-    coef: np.ndarray  # (F, K, 4) y, b, c, d at each knot
-    last: np.ndarray  # (F,) each spline's last interval
-
-    @classmethod
-    def of(cls, splines) -> "SplineBank":
-        k = max(len(f.x) for f in splines)
-        knots = np.full((len(splines), k), np.inf)
-        coef = np.zeros((len(splines), k, 4))
-        for i, f in enumerate(splines):
-            knots[i, :len(f.x)] = f.x
-            coef[i, :len(f.x)] = np.stack([f.y, f.b, f.c, f.d], axis=1)
-        return cls(knots, coef, np.array([len(f.x) - 2 for f in splines]))
-
-    def value_and_derivative(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """x (N,) -> values and slopes (N, F)."""
-        x = np.asarray(x, dtype=float)[:, None]
-        count = (x[..., None] >= self.knots).sum(axis=-1)  # knots <= x: searchsorted(side="right")
-        i = np.minimum(np.maximum(count - 1, 0), self.last)
-        f = np.arange(len(self.last))
-        y, b, c, d = np.moveaxis(self.coef[f, i], -1, 0)
-        dx = x - self.knots[f, i]
-        value = y + dx * (b + dx * (c + dx * d))
-        slope = b + dx * (2.0 * c + 3.0 * dx * d)
-        first, end = self.knots[:, 0], self.knots[f, self.last + 1]
-        lo, hi = x < first, x > end
-        if lo.any() or hi.any():  # outside the knots OpenSim extrapolates along the end slope
-            y0, b0 = self.coef[:, 0, 0], self.coef[:, 0, 1]
-            yn, bn = self.coef[f, self.last + 1, 0], self.coef[f, self.last + 1, 1]
-            value = np.where(lo, y0 + (x - first) * b0, np.where(hi, yn + (x - end) * bn, value))
-            slope = np.where(lo, b0, np.where(hi, bn, slope))
-        return value, slope
-
-
 Function = (Constant | LinearFunction | SimmSpline | NaturalCubicSpline | PiecewiseLinearFunction | MultiplierFunction
             | PolynomialFunction)
 

@@ -23,7 +23,8 @@ from .errors import InputError
 from .kinematics import (Poses, Skeleton, default_coordinates, enforce_couplers, forward_kinematics, skeleton,
                          twist_columns)
 from .model import Model
-from .muscles import PathSet, Pull, moment_arms, path_set, pull, spanned_groups
+from .distinct_poses import spanned_groups
+from .muscles import PathSet, Pull, moment_arms, path_set, pull
 
 
 @dataclass(frozen=True)

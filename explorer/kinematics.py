@@ -20,7 +20,8 @@ from functools import lru_cache
 import numpy as np
 
 from .errors import ModelError
-from .functions import value_and_derivative
+from .compiled import jit
+from .function_table import FunctionTable, function_table, function_value
 from .model import Joint, Model
 
 
@@ -148,34 +149,113 @@ def _defaults(sk: Skeleton) -> np.ndarray:
     return np.array([sk.model.coordinates[c].default for c in sk.coordinate_names], float)
 
 
-@dataclass(frozen=True)
-class _Axis:
-    """A TransformAxis compiled for evaluation: q column, function, unit axis, and its skew forms."""
+@dataclass(frozen=True, eq=False)
+class JointTable:
+    """The skeleton's joints as arrays for the compiled chain: per body its parent and offset
+    frames, per transform axis (a body's translations, then its rotations in order) its body,
+    kind, coordinate column (-1: none), function (a row of `functions`) and unit axis."""
 
-    coordinate: str | None
-    column: int | None
-    function: object
-    axis: np.ndarray
-    k: np.ndarray  # skew(axis)
-    k2: np.ndarray  # skew(axis)^2
-    zero_at_zero: bool = False  # f(0) = 0: no motion while its coordinate is 0
-
-    def value(self, q: np.ndarray) -> np.ndarray:
-        return self.function(q[:, self.column]) if self.column is not None else np.full(len(q), self.function.value)
+    parent: np.ndarray  # (B,) int64, -1 for ground
+    parent_r: np.ndarray  # (B, 3, 3) parent offset frame in the parent body
+    parent_p: np.ndarray  # (B, 3)
+    child_r: np.ndarray  # (B, 3, 3) the inverse of the child offset frame
+    child_p: np.ndarray  # (B, 3)
+    axis_start: np.ndarray  # (B + 1,) int64: body i's axes are axis_start[i] .. axis_start[i + 1]
+    rotation: np.ndarray  # (A,) bool
+    column: np.ndarray  # (A,) int64
+    function: np.ndarray  # (A,) int64
+    axis: np.ndarray  # (A, 3)
+    functions: FunctionTable
 
 
 @lru_cache(maxsize=64)
-def _compiled_axes(sk: Skeleton, i: int) -> tuple[tuple[_Axis, ...], tuple[_Axis, ...]]:
-    def compile_axis(a):
-        col = sk.coordinate_index(a.coordinate) if a.coordinate else None
-        k = skew(a.axis)
-        zero = col is not None and float(np.asarray(a.function(np.zeros(1)))[0]) == 0.0
-        return _Axis(a.coordinate, col, a.function, a.axis, k, k @ k, zero)
+def joint_table(sk: Skeleton) -> JointTable:
+    rotation, column, function, axis, starts, fns = [], [], [], [], [0], []
+    for j in sk.joints:
+        # A constant zero axis (most of a CustomJoint's six) moves nothing: left out.
+        axes = [a for a in j.axes if a.coordinate or getattr(a.function, "value", None) != 0.0]
+        for a in sorted(axes, key=lambda a: a.name.startswith("rotation")):  # translations first
+            rotation.append(a.name.startswith("rotation"))
+            column.append(sk.coordinate_index(a.coordinate) if a.coordinate else -1)
+            function.append(len(fns))
+            fns.append(a.function)
+            axis.append(a.axis)
+        starts.append(len(rotation))
+    (pr, pp), (cr, cp) = (zip(*side) for side in zip(*sk.offsets))
+    return JointTable(np.array(sk.parent_index, np.int64), np.array(pr, float), np.array(pp, float),
+                      np.array(cr, float), np.array(cp, float), np.array(starts, np.int64),
+                      np.array(rotation, bool), np.array(column, np.int64), np.array(function, np.int64),
+                      np.array(axis, float).reshape(-1, 3), function_table(fns))
 
-    # A constant zero axis (most of a CustomJoint's six) moves nothing: left out.
-    axes = [a for a in sk.joints[i].axes if a.coordinate or getattr(a.function, "value", None) != 0.0]
-    return (tuple(compile_axis(a) for a in axes if a.name.startswith("rotation")),
-            tuple(compile_axis(a) for a in axes if a.name.startswith("translation")))
+
+@jit
+def _chain(q, twist, parent, parent_r, parent_p, child_r, child_p, axis_start, rotation, column, function, axis,
+           kind, scale, params, start, count, knots, coef, x, w, v):
+    """Fill x (N, B, 4, 4), w and v (N, K, 3) for postures q (N, C); twist (C,): each coordinate's
+    twist column, -1 for none. The per-posture recursion of forward_kinematics' docstring."""
+    rf = np.empty((3, 3))
+    pf = np.empty(3)
+    g = np.empty(3)
+    rk = np.empty((3, 3))
+    for n in range(q.shape[0]):
+        for i in range(parent.shape[0]):
+            b = parent[i]
+            for r in range(3):  # the joint's parent frame F in ground
+                for c in range(3):
+                    if b < 0:
+                        rf[r, c] = parent_r[i, r, c]
+                    else:
+                        rf[r, c] = (x[n, b, r, 0] * parent_r[i, 0, c] + x[n, b, r, 1] * parent_r[i, 1, c]
+                                    + x[n, b, r, 2] * parent_r[i, 2, c])
+                if b < 0:
+                    pf[r] = parent_p[i, r]
+                else:
+                    pf[r] = (x[n, b, r, 0] * parent_p[i, 0] + x[n, b, r, 1] * parent_p[i, 1]
+                             + x[n, b, r, 2] * parent_p[i, 2] + x[n, b, r, 3])
+            p0, p1, p2 = pf[0], pf[1], pf[2]
+            for a in range(axis_start[i], axis_start[i + 1]):
+                col = column[a]
+                value, slope = function_value(kind, scale, params, start, count, knots, coef, function[a],
+                                              q[n, col] if col >= 0 else 0.0)
+                k = twist[col] if col >= 0 else -1
+                for r in range(3):  # the axis in ground: R_F axis, then R_F R_1 .. axis for rotations
+                    g[r] = rf[r, 0] * axis[a, 0] + rf[r, 1] * axis[a, 1] + rf[r, 2] * axis[a, 2]
+                if not rotation[a]:  # p_FM = sum_i f_i axis_i, in F: the M origin
+                    p0 += value * g[0]
+                    p1 += value * g[1]
+                    p2 += value * g[2]
+                    if k >= 0:
+                        for r in range(3):
+                            v[n, k, r] += slope * g[r]
+                    continue
+                if k >= 0:  # w = f' (axis in ground); the axis passes through the M origin p
+                    w0, w1, w2 = slope * g[0], slope * g[1], slope * g[2]
+                    w[n, k, 0] += w0
+                    w[n, k, 1] += w1
+                    w[n, k, 2] += w2
+                    v[n, k, 0] += p1 * w2 - p2 * w1
+                    v[n, k, 1] += p2 * w0 - p0 * w2
+                    v[n, k, 2] += p0 * w1 - p1 * w0
+                if value == 0.0:
+                    continue  # identity
+                s, c1 = np.sin(value), 1.0 - np.cos(value)
+                ax, ay, az = axis[a, 0], axis[a, 1], axis[a, 2]
+                # R <- R (I + s K + (1 - c) K^2), K = skew(axis) (Rodrigues)
+                for r in range(3):
+                    u0, u1, u2 = rf[r, 0], rf[r, 1], rf[r, 2]
+                    k0, k1, k2 = u1 * az - u2 * ay, u2 * ax - u0 * az, u0 * ay - u1 * ax  # row of R K
+                    rk[r, 0] = u0 + s * k0 + c1 * (k1 * az - k2 * ay)
+                    rk[r, 1] = u1 + s * k1 + c1 * (k2 * ax - k0 * az)
+                    rk[r, 2] = u2 + s * k2 + c1 * (k0 * ay - k1 * ax)
+                rf[:, :] = rk
+            for r in range(3):  # the body: R_FM times the inverse child offset
+                for c in range(3):
+                    x[n, i, r, c] = rf[r, 0] * child_r[i, 0, c] + rf[r, 1] * child_r[i, 1, c] + rf[r, 2] * child_r[i, 2, c]
+                x[n, i, r, 3] = rf[r, 0] * child_p[i, 0] + rf[r, 1] * child_p[i, 1] + rf[r, 2] * child_p[i, 2]
+            x[n, i, 0, 3] += p0
+            x[n, i, 1, 3] += p1
+            x[n, i, 2, 3] += p2
+            x[n, i, 3, 3] = 1.0
 
 
 def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -183,16 +263,6 @@ def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
     b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
     return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
-
-
-def times(a: np.ndarray, m: np.ndarray) -> np.ndarray:
-    """a @ m for a batch a (..., 3, 3) or (..., 3) and one constant m (3, 3) or (3,): a single
-    matrix product over the whole batch (numpy's batched matmul loops over the batch)."""
-    if len(a) < 32:  # a few postures: numpy's own product is one call
-        return a @ m
-    a = np.ascontiguousarray(a)
-    out = a.reshape(-1, 3) @ m
-    return out.reshape(a.shape if m.ndim == 2 else a.shape[:-1])
 
 
 @dataclass(frozen=True)
@@ -207,123 +277,25 @@ class Poses:
 def forward_kinematics(sk: Skeleton, q: np.ndarray, wrt: tuple[str, ...] = ()) -> Poses:
     """Body poses for N postures q (N, C in `sk.coordinate_names` order; rad and m), and the twist
     of each coordinate in `wrt` (and of the coordinates coupled to them, after them)."""
-    q = enforce_couplers(sk, np.asarray(q, dtype=float))
-    n = q.shape[0]
-    nb = len(sk.bodies)
+    q = np.ascontiguousarray(enforce_couplers(sk, np.asarray(q, dtype=float)))
     wrt = twist_columns(sk, tuple(wrt))
-    rot: list[np.ndarray] = []  # per body (N, 3, 3); x holds them too
-    pos: list[np.ndarray] = []
+    n, t = q.shape[0], joint_table(sk)
+    x = np.zeros((n, len(sk.bodies), 4, 4))
     w = np.zeros((n, len(wrt), 3))
     v = np.zeros((n, len(wrt), 3))
-    x = np.zeros((n, nb, 4, 4))
-    idle = (~q.any(axis=0)).tolist()  # per coordinate: 0 at every posture (hip adduction, mtp...)
-    turns = []  # (coordinate k, joint origin p, w_f): v_k += p x w_f, all in one product at the end
-    for i in range(nb):
-        (off_r, off_p), (inv_r, inv_p) = sk.offsets[i]
-        plain_parent, plain_child = sk.plain_offsets[i]
-        p_idx = sk.parent_index[i]
-        if p_idx < 0:  # the joint's parent frame F in ground
-            rf, pf = np.repeat(off_r[None], n, axis=0), np.repeat(off_p[None], n, axis=0)
-        else:
-            rf = rot[p_idx] if plain_parent else times(rot[p_idx], off_r)
-            pf = pos[p_idx] if plain_parent else times(rot[p_idx], off_p) + pos[p_idx]
-        rotations, translations = _compiled_axes(sk, i)
-        p = pf.copy()
-        for a in translations:  # p_FM = sum_i f_i axis_i, in F: the M origin
-            axis = times(rf, a.axis)
-            if a.coordinate in wrt:
-                value, slope = value_and_derivative(a.function, q[:, a.column])
-                v[:, wrt.index(a.coordinate)] += slope[:, None] * axis
-            else:
-                value = a.value(q)
-            p += value[:, None] * axis
-        # R_FM = R1 R2 R3, each about its axis after the earlier rotations (Rodrigues).
-        r = rf
-        for a in rotations:
-            slope = None
-            if a.zero_at_zero and idle[a.column] and a.coordinate not in wrt:
-                continue  # a zero rotation (hip adduction in a sagittal posture): identity
-            if a.coordinate in wrt:
-                angle, slope = value_and_derivative(a.function, q[:, a.column])
-            else:
-                angle = a.value(q)
-            if a.coordinate not in wrt and not angle.any():
-                continue  # a zero rotation (hip adduction in a sagittal posture): identity
-            s, c = np.sin(angle)[:, None, None], np.cos(angle)[:, None, None]
-            if a.coordinate in wrt:  # rotating about axis a after R_F R_1..R_(i-1): w = f' (that) axis
-                kk = wrt.index(a.coordinate)
-                w_f = (slope if slope is not None else a.function.derivative(q[:, a.column]))[:, None] * times(r, a.axis)
-                w[:, kk] += w_f
-                turns.append((kk, p, w_f))  # the axis passes through the M origin p
-            r = r + s * times(r, a.k) + (1.0 - c) * times(r, a.k2)  # r (I + s K + (1 - c) K^2)
-        rot.append(r if plain_child else times(r, inv_r))
-        pos.append(p if plain_child else times(r, inv_p) + p)
-        x[:, i, :3, :3] = rot[i]
-        x[:, i, :3, 3] = pos[i]
-    if turns:
-        moments = cross(np.stack([t[1] for t in turns], axis=1), np.stack([t[2] for t in turns], axis=1))
-        for j, (kk, _, _) in enumerate(turns):
-            v[:, kk] += moments[:, j]
-    x[..., 3, 3] = 1.0
+    _chain(q, _twist_of_column(sk, wrt), t.parent, t.parent_r, t.parent_p, t.child_r, t.child_p, t.axis_start,
+           t.rotation, t.column, t.function, t.axis, *t.functions.arrays(), x, w, v)
     return Poses(x, w, v, _moves(sk, wrt))
+
+
+@lru_cache(maxsize=64)
+def _twist_of_column(sk: Skeleton, wrt: tuple[str, ...]) -> np.ndarray:
+    out = np.full(len(sk.coordinate_names), -1, np.int64)
+    for k, name in enumerate(wrt):
+        out[sk.coordinate_index(name)] = k
+    return out
 
 
 @lru_cache(maxsize=64)
 def _moves(sk: Skeleton, wrt: tuple[str, ...]) -> np.ndarray:
     return np.stack([sk.moved_by(k) for k in wrt], axis=1) if wrt else np.zeros((len(sk.bodies), 0), bool)
-
-
-@lru_cache(maxsize=16)
-def _pose_groups(sk: Skeleton) -> tuple[tuple[tuple[int, ...], tuple[int, ...]], ...]:
-    """Bodies grouped so that each group's poses depend only on its coordinate columns: a body
-    joins the group of any body whose chain to ground contains its own (pelvis, femur, ... toes
-    all follow the toes' coordinates)."""
-    def chain_columns(i):
-        cols = set()
-        while i >= 0:
-            cols |= {sk.coordinate_index(c) for c in sk.joints[i].coordinates}
-            i = sk.parent_index[i]
-        return frozenset(cols)
-
-    chains = [chain_columns(i) for i in range(len(sk.bodies))]
-    tops = [c for c in set(chains) if not any(c < other for other in chains)]
-    groups = {c: [] for c in tops}
-    for i, c in enumerate(chains):
-        groups[next(t for t in tops if c <= t)].append(i)
-    return tuple((tuple(sorted(t)), tuple(b)) for t, b in groups.items())
-
-
-def distinct_rows(q: np.ndarray, cols, codes: dict | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """Rows of q (N, C) with distinct values in columns `cols`: the index of the first of each,
-    and each row's group (N,). Exact: per-column integer codes combined in mixed radix (np.unique
-    with axis=0 is several times slower). `codes` caches each column's codes between calls."""
-    codes = {} if codes is None else codes
-    key = np.zeros(len(q), dtype=np.int64)
-    for c in cols:
-        if c not in codes:
-            col = q[:, c]
-            if (col == col[0]).all():  # a coordinate at its default throughout: one code
-                codes[c] = (1, np.zeros(len(q), dtype=np.int64))
-            else:
-                values, code = np.unique(col, return_inverse=True)
-                codes[c] = (len(values), code.reshape(-1))
-        count, code = codes[c]
-        if count > 1:
-            key = key * count + code
-    _, first, inverse = np.unique(key, return_index=True, return_inverse=True)
-    return first, inverse.reshape(-1)
-
-
-def forward_kinematics_distinct(sk: Skeleton, q: np.ndarray) -> Poses:
-    """`forward_kinematics(sk, q)` (no twists) computed once per distinct value of the coordinates
-    each body depends on, then gathered: over a posture grid, hundreds of poses, not thousands.
-    The same numbers."""
-    q = enforce_couplers(sk, np.asarray(q, dtype=float))
-    x = np.empty((q.shape[0], len(sk.bodies), 4, 4))
-    codes: dict = {}
-    for cols, bodies in _pose_groups(sk):
-        first, inverse = distinct_rows(q, cols, codes)
-        xu = forward_kinematics(sk, q[first]).transforms
-        for b in bodies:
-            x[:, b] = np.take(xu[:, b], inverse, axis=0)
-    return Poses(x, np.zeros((len(q), 0, 3)), np.zeros((len(q), 0, 3)), _moves(sk, ()))

@@ -13,8 +13,9 @@ from functools import cached_property, lru_cache
 
 import numpy as np
 
-from .functions import SplineBank, _CubicPieces, value_and_derivative
-from .kinematics import Poses, Skeleton, coupling, cross, distinct_rows, enforce_couplers, twist_columns
+from .compiled import jit
+from .function_table import function_table, function_value
+from .kinematics import Poses, Skeleton, coupling, enforce_couplers, twist_columns
 from .model import Muscle
 from .wrapping import WrapPlan, wrap_path_geometry, wrap_plans
 
@@ -43,15 +44,24 @@ class PathSet:
         return [m.name for m in self.muscles]
 
     @cached_property
-    def spline_banks(self) -> tuple[tuple[tuple[int, float, float], SplineBank, tuple[tuple[int, int], ...]], ...]:
-        """The moving points' cubic splines, one bank per coordinate (and its range):
-        ((column, lo, hi), bank, ((point, axis) of each spline))."""
-        found: dict[tuple[int, float, float], list] = {}
-        for slot, axes in self.moving:
-            for a, (c, f, lo, hi) in enumerate(axes):
-                if isinstance(f, _CubicPieces):
-                    found.setdefault((c, lo, hi), []).append(((slot, a), f))
-        return tuple((key, SplineBank.of([f for _, f in v]), tuple(where for where, _ in v)) for key, v in found.items())
+    def moving_columns(self) -> tuple[int, ...]:
+        """The coordinate columns the moving points follow (non-constant functions only): the
+        order of the last-but-one axis of `Pull.dpoints`."""
+        return tuple(sorted({c for _, axes in self.moving for c, f, _, _ in axes if not f.is_constant}))
+
+    @cached_property
+    def point_table(self) -> tuple[np.ndarray, ...]:
+        """The moving and conditional points as arrays for `_path_points`: per moving axis its
+        point, axis, coordinate column, range, function (a row of the table) and `moving_columns`
+        slot (-1: constant); per conditional point its slot, column and range; the function table."""
+        rows = [(slot, a, c, lo, hi, f) for slot, axes in self.moving for a, (c, f, lo, hi) in enumerate(axes)]
+        d = {c: i for i, c in enumerate(self.moving_columns)}
+        ints = np.array([(r[0], r[1], r[2], -1 if r[5].is_constant else d[r[2]]) for r in rows], np.int64).reshape(-1, 4)
+        ranges = np.array([(r[3], r[4]) for r in rows], float).reshape(-1, 2)
+        cond_ints = np.array([(s, c) for s, c, _, _ in self.conditional], np.int64).reshape(-1, 2)
+        cond_ranges = np.array([(lo, hi) for _, _, lo, hi in self.conditional], float).reshape(-1, 2)
+        return (ints, ranges, cond_ints, cond_ranges, self.start.astype(np.int64), self.body.astype(np.int64),
+                self.local) + function_table([r[5] for r in rows]).arrays()
 
 
 @lru_cache(maxsize=16)
@@ -104,68 +114,63 @@ class MuscleGeometry:
     wrapped_points: np.ndarray | None = None
 
 
-def local_points(ps: PathSet, q: np.ndarray):
-    """(N, P, 3) point locations in their body frames, and for moving points their derivatives
-    {(point, coordinate column): (N, 3)}."""
-    n = q.shape[0]
-    local = np.broadcast_to(ps.local, (n,) + ps.local.shape).copy()
-    dlocal = {}
-    clamp = {}  # per coordinate column: the clamped values, or None where none needed clamping
-
-    # As OpenSim 4.6 does: the location follows the coordinate clamped to its range, but the
-    # velocity (hence the moment arm) the unclamped value. Past the range the two disagree
-    # (r != -dl/dq for this point); such postures are flagged out of range.
-    def clamped(c, lo, hi):
-        if (c, lo, hi) not in clamp:
-            qc = np.clip(q[:, c], lo, hi)
-            clamp[c, lo, hi] = None if np.array_equal(qc, q[:, c]) else qc
-        return clamp[c, lo, hi]
-
-    banked = set()
-    for (c, lo, hi), bank, where in ps.spline_banks:  # the cubic splines, each coordinate's at once
-        values, slopes = bank.value_and_derivative(q[:, c])
-        inside = clamped(c, lo, hi)
-        if inside is not None:
-            values = bank.value_and_derivative(inside)[0]
-        for k, (slot, a) in enumerate(where):
-            local[:, slot, a] = values[:, k]
-            dlocal.setdefault((slot, c), np.zeros((n, 3)))[:, a] = slopes[:, k]
-            banked.add((slot, a))
-    for slot, axes in ps.moving:
-        for a, (c, f, lo, hi) in enumerate(axes):
-            if (slot, a) in banked:
-                continue
-            qc = q[:, c]
-            if f.is_constant:
-                local[:, slot, a] = f(qc)
-                continue
-            inside = clamped(c, lo, hi)
-            value, slope = value_and_derivative(f, qc)
-            local[:, slot, a] = value if inside is None else f(inside)
-            dlocal.setdefault((slot, c), np.zeros((n, 3)))[:, a] = slope
-    return local, dlocal
-
-
 # OpenSim's ConditionalPathPoint::isActive widens the range by this much (rad) on both sides.
 CONDITIONAL_TOLERANCE = 1e-5
 
 
-def active_points(ps: PathSet, q: np.ndarray) -> np.ndarray:
-    active = np.ones((q.shape[0], len(ps.body)), bool)
-    for slot, c, lo, hi in ps.conditional:
-        active[:, slot] = (q[:, c] >= lo - CONDITIONAL_TOLERANCE) & (q[:, c] <= hi + CONDITIONAL_TOLERANCE)
-    return active
+@jit
+def _path_points(q, x, moving, moving_range, conditional, conditional_range, start, body, local,
+                 kind, scale, params, fstart, count, knots, coef, points, active, source, dpoints):
+    """For postures q (N, C) and body poses x (N, B, 4, 4), fill per path point: its place in
+    ground (N, P, 3), whether it is active (N, P), the active point standing in for it (N, P:
+    itself when active, else the nearest active point before it in its muscle, else the one
+    after) and, for moving points, its own motion d(point)/dq in ground (N, P, D, 3) for each
+    of `PathSet.moving_columns`.
 
-
-def _source(ps: PathSet, active: np.ndarray) -> np.ndarray:
-    """(N, P): for each point, the active point that stands in for it (itself when active, else the
-    nearest active point before it in the same muscle, else the one after)."""
-    n, p = active.shape
-    idx = np.broadcast_to(np.arange(p), (n, p))
-    first = np.repeat(ps.start, np.diff(np.append(ps.start, p)))  # (P,) first point of own muscle
-    before = np.maximum.accumulate(np.where(active, idx, -1), axis=1)
-    after = np.minimum.accumulate(np.where(active, idx, p)[:, ::-1], axis=1)[:, ::-1]
-    return np.where(before >= first, before, after)
+    As OpenSim 4.6 does, a moving point's location follows its coordinate clamped to the range,
+    but its velocity (hence the moment arm) the unclamped value: past the range the two disagree
+    (r != -dl/dq for this point); such postures are flagged out of range."""
+    p_count = body.shape[0]
+    loc = np.empty((p_count, 3))
+    dloc = np.zeros((p_count, dpoints.shape[2], 3))
+    for n in range(q.shape[0]):
+        loc[:, :] = local
+        dloc[:, :, :] = 0.0
+        for e in range(moving.shape[0]):
+            slot, a, c, d = moving[e, 0], moving[e, 1], moving[e, 2], moving[e, 3]
+            qc = q[n, c]
+            value, slope = function_value(kind, scale, params, fstart, count, knots, coef, e, qc)
+            inside = min(max(qc, moving_range[e, 0]), moving_range[e, 1])
+            if inside != qc:
+                value = function_value(kind, scale, params, fstart, count, knots, coef, e, inside)[0]
+            loc[slot, a] = value
+            if d >= 0:
+                dloc[slot, d, a] = slope
+        for p in range(p_count):
+            active[n, p] = True
+        for e in range(conditional.shape[0]):
+            qc = q[n, conditional[e, 1]]
+            active[n, conditional[e, 0]] = (conditional_range[e, 0] - CONDITIONAL_TOLERANCE <= qc
+                                            <= conditional_range[e, 1] + CONDITIONAL_TOLERANCE)
+        for p in range(p_count):
+            b = body[p]
+            for r in range(3):
+                points[n, p, r] = x[n, b, r, 0] * loc[p, 0] + x[n, b, r, 1] * loc[p, 1] + x[n, b, r, 2] * loc[p, 2] + x[n, b, r, 3]
+                for d in range(dpoints.shape[2]):
+                    dpoints[n, p, d, r] = x[n, b, r, 0] * dloc[p, d, 0] + x[n, b, r, 1] * dloc[p, d, 1] + x[n, b, r, 2] * dloc[p, d, 2]
+        for m in range(start.shape[0]):
+            lo, hi = start[m], start[m + 1] if m + 1 < start.shape[0] else p_count
+            before = -1
+            for p in range(lo, hi):
+                if active[n, p]:
+                    before = p
+                source[n, p] = before
+            after = -1
+            for p in range(hi - 1, lo - 1, -1):
+                if active[n, p]:
+                    after = p
+                if source[n, p] < 0:
+                    source[n, p] = after
 
 
 @dataclass(frozen=True)
@@ -182,19 +187,19 @@ class Pull:
     active: np.ndarray  # (N, P) bool
     wrapped_points: np.ndarray | None  # (N, E, 3) with wraps, else None
     on_path: dict  # {muscle index: (N, W) bool}: which of its active wrap objects are on the path
-    dlocal: dict  # moving points' local derivatives (see local_points)
+    dpoints: np.ndarray  # (N, P, D, 3) moving points' own motion per moving column (see _path_points)
 
 
 def pull(sk: Skeleton, ps: PathSet, transforms: np.ndarray, q: np.ndarray) -> Pull:
     """Current paths, lengths and unit-tension pulls for postures q (N, C) with body poses
     `transforms` (N, B, 4, 4)."""
-    n = q.shape[0]
-    local, dlocal = local_points(ps, q)
-    active = active_points(ps, q)
-    xb = transforms[:, ps.body]  # (N, P, 4, 4)
-    pts = (xb[..., :3, :3] @ local[..., None])[..., 0] + xb[..., :3, 3]
+    n, p_count = q.shape[0], len(ps.body)
+    pts, active = np.empty((n, p_count, 3)), np.empty((n, p_count), bool)
+    source, dpoints = np.empty((n, p_count), np.int64), np.empty((n, p_count, len(ps.moving_columns), 3))
+    _path_points(np.ascontiguousarray(q, dtype=float), np.ascontiguousarray(transforms), *ps.point_table,
+                 pts, active, source, dpoints)
     if ps.conditional:
-        src = _source(ps, active)
+        src = source
         rows = np.arange(n)[:, None]
         path, body = pts[rows, src], ps.body[src]
     else:
@@ -210,47 +215,85 @@ def pull(sk: Skeleton, ps: PathSet, transforms: np.ndarray, q: np.ndarray) -> Pu
         last[np.append(start[1:], len(ps.extended)) - 1] = True
 
     # Segment i runs from point i to point i+1 of the same muscle (along the directions as OpenSim
-    # saw them: see wrapping.py).
-    seg = seen[:, 1:] - seen[:, :-1]
-    seg[:, last[:-1]] = 0.0  # no segment across two muscles
-    seg_len = np.linalg.norm(seg, axis=-1)
-    lengths = np.add.reduceat(seg_len, start, axis=1) if path.shape[1] > 1 else np.zeros((n, len(start)))
-    # reduceat over the segment axis (P-1 long): a muscle's sum ends where the next one starts;
-    # the cross-muscle segment is zero, so the last muscle's trailing index is safe.
+    # saw them: see wrapping.py). OpenSim pulls only between bodies when a path wraps (on one body
+    # the pulls would cancel, but not along directions seen elsewhere).
+    force, lengths = np.zeros(path.shape), np.zeros((n, len(start)))
+    _tension(np.ascontiguousarray(seen), np.ascontiguousarray(body, dtype=np.int64), start.astype(np.int64),
+             extra is not None, force, lengths)
     if extra is not None:
         lengths += extra  # a wrapped arc is a helix, not its chord
-    with np.errstate(invalid="ignore", divide="ignore"):
-        unit = np.where(seg_len[..., None] > 0, seg / seg_len[..., None], 0.0)
-    if extra is not None:  # OpenSim pulls only between bodies (on one body the pulls would cancel,
-        unit[body[:, 1:] == body[:, :-1]] = 0.0  # but not along directions seen elsewhere)
-    force = np.zeros_like(path)  # unit tension's pull on each point
-    force[:, :-1] += unit
-    force[:, 1:] -= unit
-    return Pull(path, body, src, start, force, lengths, shown, active, wrapped_points, on_path, dlocal)
+    return Pull(path, body, src, start, force, lengths, shown, active, wrapped_points, on_path, dpoints)
+
+
+@jit
+def _tension(seen, body, start, between_bodies, force, lengths):
+    """Fill force (N, E, 3), the unit tension's pull on each point (u_i - u_(i-1), u along the
+    segments), and lengths (N, M), the sum of each muscle's segments."""
+    e_count = seen.shape[1]
+    for n in range(seen.shape[0]):
+        for m in range(start.shape[0]):
+            end = start[m + 1] if m + 1 < start.shape[0] else e_count
+            for i in range(start[m], end - 1):
+                s0 = seen[n, i + 1, 0] - seen[n, i, 0]
+                s1 = seen[n, i + 1, 1] - seen[n, i, 1]
+                s2 = seen[n, i + 1, 2] - seen[n, i, 2]
+                length = np.sqrt(s0 * s0 + s1 * s1 + s2 * s2)
+                lengths[n, m] += length
+                if not length > 0.0 or (between_bodies and body[n, i + 1] == body[n, i]):
+                    continue
+                u0, u1, u2 = s0 / length, s1 / length, s2 / length
+                force[n, i, 0] += u0
+                force[n, i, 1] += u1
+                force[n, i, 2] += u2
+                force[n, i + 1, 0] -= u0
+                force[n, i + 1, 1] -= u1
+                force[n, i + 1, 2] -= u2
+
+
+@jit
+def _virtual_work(points, force, body, source, dpoints, own_column, angular, linear, moves, start, arms):
+    """Fill arms (N, M, K): r_k = sum_i w_k . (p_i x F_i) + v_k . F_i over the points i of each
+    muscle on bodies q_k moves, plus F_i . dp_i/dq_k for a moving point's own motion (column
+    own_column[d] of K, -1: none, for every point whose source stands on it; source -1: none)."""
+    e_count, k_count = points.shape[1], arms.shape[2]
+    for n in range(points.shape[0]):
+        for m in range(start.shape[0]):
+            end = start[m + 1] if m + 1 < start.shape[0] else e_count
+            for i in range(start[m], end):
+                f0, f1, f2 = force[n, i, 0], force[n, i, 1], force[n, i, 2]
+                if f0 == 0.0 and f1 == 0.0 and f2 == 0.0:
+                    continue
+                p0, p1, p2 = points[n, i, 0], points[n, i, 1], points[n, i, 2]
+                m0, m1, m2 = p1 * f2 - p2 * f1, p2 * f0 - p0 * f2, p0 * f1 - p1 * f0  # p x F
+                b = body[n, i]
+                for k in range(k_count):
+                    if moves[b, k]:
+                        arms[n, m, k] += (m0 * angular[n, k, 0] + m1 * angular[n, k, 1] + m2 * angular[n, k, 2]
+                                          + f0 * linear[n, k, 0] + f1 * linear[n, k, 1] + f2 * linear[n, k, 2])
+                s = source[n, i]
+                if s < 0:
+                    continue
+                for d in range(own_column.shape[0]):
+                    k = own_column[d]
+                    if k >= 0:
+                        arms[n, m, k] += f0 * dpoints[n, s, d, 0] + f1 * dpoints[n, s, d, 1] + f2 * dpoints[n, s, d, 2]
 
 
 def moment_arms(sk: Skeleton, ps: PathSet, pl: Pull, poses: Poses, q: np.ndarray, wrt: tuple[str, ...]) -> np.ndarray:
     """(N, M, K) m: OpenSim's moment arm, the generalised force of the unit tension about each
-    coordinate of `wrt` (`poses` built with it); a coupled coordinate's share folded in."""
+    coordinate of `wrt` (`poses` built with it), computed as virtual work; a coupled
+    coordinate's share folded in."""
     n = q.shape[0]
     columns = twist_columns(sk, tuple(wrt))
-    k_count = len(columns)
-    arms_per_point = np.zeros((n, pl.points.shape[1], k_count))
-    if k_count:
-        moment = cross(pl.points, pl.force)  # (N, P, 3) about the ground origin
-        # r_k = sum_i w_k . (p_i x F_i) + v_k . F_i, before masking by the bodies q_k moves
-        arms_per_point = moment @ poses.angular.transpose(0, 2, 1) + pl.force @ poses.linear.transpose(0, 2, 1)
-        arms_per_point *= poses.moves[pl.body]
-        x = poses.transforms
-        for (slot, c), d in pl.dlocal.items():
-            name = sk.coordinate_names[c]
-            if name not in columns:
-                continue
-            users = (pl.source == slot) if pl.source is not None else np.eye(len(ps.body), dtype=bool)[slot][None].repeat(n, 0)
-            dp = (x[:, ps.body[slot], :3, :3] @ d[..., None])  # (N, 3, 1): the moving point's own motion
-            arms_per_point[:, :, columns.index(name)] += users * (pl.force @ dp)[..., 0]
-    arms = np.add.reduceat(arms_per_point, pl.start, axis=1)
-    if k_count > len(wrt):  # coupled coordinates: fold each into its independent one
+    arms = np.zeros((n, len(pl.start), len(columns)))
+    if columns:
+        source = pl.source if pl.source is not None else np.broadcast_to(np.arange(pl.points.shape[1]), pl.points.shape[:2])
+        own = np.array([columns.index(sk.coordinate_names[c]) if sk.coordinate_names[c] in columns else -1
+                        for c in ps.moving_columns], np.int64)
+        _virtual_work(np.ascontiguousarray(pl.points), pl.force, np.ascontiguousarray(pl.body, dtype=np.int64),
+                      np.ascontiguousarray(source, dtype=np.int64), pl.dpoints, own, poses.angular, poses.linear,
+                      poses.moves, pl.start.astype(np.int64), arms)
+    if len(columns) > len(wrt):  # coupled coordinates: fold each into its independent one
         for k, dep, rate in coupling(sk, tuple(wrt), q):
             arms[..., k] += rate[:, None] * arms[..., dep]
         arms = arms[..., :len(wrt)]
@@ -262,81 +305,3 @@ def muscle_geometry(sk: Skeleton, ps: PathSet, poses: Poses, q: np.ndarray, wrt:
     q = enforce_couplers(sk, q)
     pl = pull(sk, ps, poses.transforms, q)
     return MuscleGeometry(pl.shown, pl.active, pl.lengths, moment_arms(sk, ps, pl, poses, q, wrt), pl.wrapped_points)
-
-
-def spanned_coordinates(sk: Skeleton, muscle: Muscle) -> tuple[int, ...]:
-    """Columns of the coordinates that can change this muscle's path: those of the joints between
-    its bodies and wrap objects' bodies (below their common ancestor) and those its conditional and
-    moving points follow (a coupled coordinate's value follows its independent one's column)."""
-    def chain(b):  # joint indices from body b up to ground
-        out, i = [], sk.index(b)
-        while i >= 0:
-            out.append(i)
-            i = sk.parent_index[i]
-        return out
-
-    chains = [chain(p.body) for p in muscle.points] + [chain(sk.model.wrap_object(w.wrap_object).body) for w in muscle.wraps]
-    common = set.intersection(*(set(c) for c in chains))
-    joints = {j for c in chains for j in c if j not in common}
-    cols = {sk.coordinate_index(c) for j in joints for c in sk.joints[j].coordinates}
-    for k in sk.model.constraints:  # a coupled coordinate's value and rate follow its independent one
-        if sk.coordinate_index(k.dependent) in cols:
-            cols.add(sk.coordinate_index(k.independent))
-    for p in muscle.points:
-        if p.condition:
-            cols.add(sk.coordinate_index(p.condition[0]))
-        for c, f in p.moving or ():
-            if not f.is_constant:
-                cols.add(sk.coordinate_index(c))
-    return tuple(sorted(cols))
-
-
-@lru_cache(maxsize=16)
-def _muscle_groups(sk: Skeleton, names: tuple[str, ...]) -> tuple[tuple[tuple[int, ...], tuple[int, ...]], ...]:
-    """The muscles (indices into `names`) grouped by the coordinate columns they span."""
-    groups: dict[tuple[int, ...], list[int]] = {}
-    for i, name in enumerate(names):
-        groups.setdefault(spanned_coordinates(sk, sk.model.muscle(name)), []).append(i)
-    return tuple((cols, tuple(members)) for cols, members in groups.items())
-
-
-def lengths_and_moment_arms(sk: Skeleton, ps: PathSet, q: np.ndarray, wrt: tuple[str, ...]):
-    """(N, M) lengths and (N, M, K) moment arms, computed once per distinct value of the
-    coordinates each muscle spans: over a posture grid most muscles cross one or two joints, so
-    this visits hundreds of poses instead of thousands. Same numbers as `muscle_geometry`."""
-    from .kinematics import forward_kinematics
-
-    q = enforce_couplers(sk, q)
-    n, m = q.shape[0], len(ps.muscles)
-    groups = _muscle_groups(sk, tuple(ps.names))
-    # Filled group after group (contiguous blocks), put back in the muscles' order at the end.
-    order = np.array([i for _, members in groups for i in members])
-    lengths = np.empty((n, m))
-    arms = np.empty((n, m, len(wrt)))
-    codes: dict = {}  # each coordinate column's codes, computed once for every group
-    at = 0
-    for cols, members in groups:
-        first, inverse = distinct_rows(q, cols, codes)
-        qu = q[first]
-        sub = path_set(sk, [ps.muscles[i].name for i in members])
-        g = muscle_geometry(sk, sub, forward_kinematics(sk, qu, wrt), qu, wrt)
-        block = slice(at, at + len(members))
-        lengths[:, block] = np.take(g.lengths, inverse, axis=0)
-        arms[:, block] = np.take(g.moment_arms, inverse, axis=0)
-        at += len(members)
-    back = np.argsort(order)
-    return np.take(lengths, back, axis=1), np.take(arms, back, axis=1)
-
-
-def spanned_groups(sk: Skeleton, ps: PathSet, q: np.ndarray):
-    """[(muscle indices, first row of each distinct posture, each row's distinct posture)]: the
-    muscles grouped by the coordinates they span, and the distinct values of those in q; one
-    group of all muscles over all rows where grouping would not pay."""
-    rows = np.arange(len(q))
-    everything = [(list(range(len(ps.muscles))), rows, rows)]
-    if len(q) < 64:
-        return everything  # too few postures to repeat
-    codes: dict = {}
-    out = [(list(members), *distinct_rows(q, cols, codes)) for cols, members in _muscle_groups(sk, tuple(ps.names))]
-    visits = sum(len(first) * len(members) for members, first, _ in out)
-    return everything if visits > 0.5 * len(q) * len(ps.muscles) else out

@@ -63,6 +63,8 @@ class _MassProperties:
     joint_index: np.ndarray  # (3,) skeleton index of the ankle, knee and hip joints' child bodies
     factor: np.ndarray  # (4,) 2 for the legs when both move together
     link_mass: np.ndarray  # (4,) kg, factor included
+    point_body: np.ndarray  # (B + 5,) skeleton index: each body, the ankle, knee, hip children, calcn, toes
+    point_local: np.ndarray  # (B + 3, 3) each body's COM, then the ankle, knee and hip centres
 
 
 @lru_cache(maxsize=32)
@@ -78,9 +80,13 @@ def _mass_properties(sk: Skeleton, bilateral: bool) -> _MassProperties:
     membership = (link_of_body[None, :] == np.arange(4)[:, None]).astype(float)
     link_total = membership @ mass
     factor = np.array([2.0, 2.0, 2.0, 1.0]) if bilateral else np.ones(4)
-    return _MassProperties(index, mass, np.array([b.mass_center for b in bodies]), np.array([b.inertia for b in bodies]),
+    joint_index = [sk.index(b) for b in sm.joints]
+    com = np.array([b.mass_center for b in bodies])
+    point_body = np.array([sk.index(b) for b in names] + joint_index + [sk.index(HEEL_BODY), sk.index(TOE_BODY)])
+    return _MassProperties(index, mass, com, np.array([b.inertia for b in bodies]),
                            membership, link_of_body, membership * mass / link_total[:, None],
-                           np.array([sk.index(b) for b in sm.joints]), factor, factor * link_total)
+                           np.array(joint_index), factor, factor * link_total, point_body,
+                           np.concatenate([com, np.asarray(sm.joint_centres, float).reshape(3, 3)]))
 
 
 @dataclass(frozen=True)
@@ -123,28 +129,28 @@ def planar_model(sk: Skeleton, poses: Poses, landmarks: FootLandmarks, contact: 
                  bilateral: bool = False) -> PlanarModel:
     x = poses.transforms
     mp = _mass_properties(sk, bilateral)
-    xb = x if mp.body_index is None else x[:, mp.body_index]  # (N, 7, 4, 4)
-    body_com = _sagittal_point(xb, mp.body_com)  # (N, 7, 2)
+    nb = len(mp.body_mass)
+    # Every point fixed in a body that the model needs, placed at once: the bodies' COMs, the
+    # ankle, knee and hip centres (each its child frame's origin) and the heel and toe landmarks.
+    local = np.concatenate([mp.point_local, landmarks.heel[None], landmarks.toe[None]])
+    points = _sagittal_point(x[:, mp.point_body], local)  # (N, B + 5, 2)
+    body_com = points[:, :nb]
+    ankle, knee, hip, heel, toe = (points[:, nb + i] for i in range(5))
+    xb = x if mp.body_index is None else x[:, mp.body_index]  # (N, B, 4, 4)
     body_izz = _ground_izz(xb, mp.body_inertia)
     # Link COM: mass-weighted; link Izz: parallel-axis theorem about it (in-plane distances).
-    com = (body_com.transpose(0, 2, 1).reshape(-1, len(mp.body_mass)) @ mp.weights.T).reshape(-1, 2, 4).transpose(0, 2, 1)
+    com = np.einsum("lb,nba->nla", mp.weights, body_com)
     d = body_com - com[:, mp.link_of_body]
     d2 = d[..., 0] ** 2 + d[..., 1] ** 2
     inertia = (body_izz + mp.body_mass * d2) @ mp.membership.T * mp.factor
-    mass = mp.link_mass
-    centres = sagittal_model(sk.model).joint_centres
-    # Each joint's centre: its child frame's origin (the child body's own where they coincide).
-    ankle, knee, hip = (x[:, i, :2, 3] + (x[:, i, :2, :3] @ c if c.any() else 0.0) for i, c in zip(mp.joint_index, centres))
-    heel = _sagittal_point(x[:, sk.index(HEEL_BODY)], landmarks.heel)
-    toe = _sagittal_point(x[:, sk.index(TOE_BODY)], landmarks.toe)
     ct = toe - heel
     t = ((ankle - heel) * ct).sum(-1) / (ct * ct).sum(-1)
     b_point = heel + t[:, None] * ct  # foot of the perpendicular from A to CT
     origin = {"B": b_point, "C": heel, "T": toe}[contact.pivot]
     shift = -origin
     joints = np.stack([origin, ankle, knee, hip], axis=1) + shift[:, None]
-    return PlanarModel(joints, com + shift[:, None], mass, inertia, heel + shift, toe + shift, b_point + shift,
-                       shift, contact)
+    return PlanarModel(joints, com + shift[:, None], mp.link_mass, inertia, heel + shift, toe + shift,
+                       b_point + shift, shift, contact)
 
 
 def link_com_jacobians(pm: PlanarModel) -> np.ndarray:

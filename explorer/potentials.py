@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .compiled import jit
 from .contact import Contact
 
 # Index of hip, knee, ankle, lumbar in a (..., 4) moment-arm array (muscles.MOMENT_ARM_COORDINATES).
@@ -46,34 +47,41 @@ def joint_potentials(mass_matrix: np.ndarray, generalized_forces: np.ndarray) ->
 
 def solve_spd(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Batched solve of a x = b for small symmetric positive-definite a (N, n, n), b (N, n, m):
-    Gaussian elimination vectorised over N (no pivoting needed for SPD). LAPACK's batched solve
-    pays a per-matrix call that dominates for 4 x 4 systems over thousands of postures."""
-    if a.shape[0] < 32:  # a few postures: LAPACK matrix by matrix is the quicker (measured)
-        try:
-            np.linalg.cholesky(a)  # only to refuse what is not positive definite
-        except np.linalg.LinAlgError:
-            raise np.linalg.LinAlgError("mass matrix is not positive definite") from None
-        x = np.linalg.solve(a, b)
-        if not np.isfinite(x).all():
-            raise np.linalg.LinAlgError("mass matrix is not positive definite")
-        return x
-    n = a.shape[-1]
-    aug = np.empty((n, n + b.shape[-1], a.shape[0]))  # postures last: each row op is one long vector op
-    aug[:, :n] = a.transpose(1, 2, 0)
-    aug[:, n:] = b.transpose(1, 2, 0)
-    pivots = np.empty((n, a.shape[0]))
-    with np.errstate(divide="ignore", invalid="ignore"):
-        for k in range(n):
-            pivots[k] = aug[k, k]
-            aug[k] /= pivots[k]
-            for i in range(k + 1, n):
-                aug[i] -= aug[i, k] * aug[k]
-    if not (pivots > 0).all():  # NaN too
+    Gaussian elimination posture by posture in compiled code (no pivoting needed for SPD; a
+    pivot that is not positive refuses the matrix). LAPACK's batched solve pays a per-matrix
+    call that dominates for 4 x 4 systems."""
+    x = np.empty(b.shape)
+    ok = _eliminate(np.ascontiguousarray(a, dtype=float), np.ascontiguousarray(b, dtype=float), x)
+    if not (ok and np.isfinite(x).all()):
         raise np.linalg.LinAlgError("mass matrix is not positive definite")
-    for k in range(n - 1, 0, -1):  # back substitution
-        for i in range(k):
-            aug[i] -= aug[i, k] * aug[k]
-    return aug[:, n:].transpose(2, 0, 1)
+    return x
+
+
+@jit
+def _eliminate(a, b, x):
+    """Fill x (N, n, m) with a^-1 b; False where a pivot is not positive (or NaN)."""
+    n, m = a.shape[1], b.shape[2]
+    aug = np.empty((n, n + m))
+    for p in range(a.shape[0]):
+        aug[:, :n] = a[p]
+        aug[:, n:] = b[p]
+        for k in range(n):
+            pivot = aug[k, k]
+            if not pivot > 0.0:
+                return False
+            for j in range(n + m):
+                aug[k, j] /= pivot
+            for i in range(k + 1, n):
+                f = aug[i, k]
+                for j in range(n + m):
+                    aug[i, j] -= f * aug[k, j]
+        for k in range(n - 1, 0, -1):  # back substitution
+            for i in range(k):
+                f = aug[i, k]
+                for j in range(n + m):
+                    aug[i, j] -= f * aug[k, j]
+        x[p] = aug[:, n:]
+    return True
 
 
 def task_potentials(com_jacobian: np.ndarray, joint_potentials: np.ndarray) -> np.ndarray:

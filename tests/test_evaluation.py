@@ -83,19 +83,22 @@ def test_angle_bounds():
         posture.as_postures([[1e308, 1e308, -90, 0]])  # finite, but their sum overflows: refused at the edge
 
 
-def test_solve_spd_both_ways(gait2354):
-    """A few postures go to LAPACK, many to the vectorised elimination: the same solution, and
-    both refuse a matrix that is not positive definite."""
+def test_solve_spd_agrees_with_lapack_and_refuses_what_is_not_positive_definite(gait2354):
+    """The compiled elimination gives LAPACK's solution, for one posture and for many, and
+    refuses a matrix that is not positive definite (or not finite)."""
     from explorer import potentials
 
     res = explorer.evaluate(gait2354, explorer.momentum_transfer_grid()[:200])
     a, b = res.mass_matrix, res.generalized_forces
     many = potentials.solve_spd(a, b)
-    few = np.concatenate([potentials.solve_spd(a[i:i + 10], b[i:i + 10]) for i in range(0, 200, 10)])
-    assert np.abs(many - few).max() < 1e-12 * np.abs(many).max()
+    lapack = np.linalg.solve(a, b)
+    assert np.abs(many - lapack).max() < 1e-10 * np.abs(lapack).max()
+    assert np.abs(potentials.solve_spd(a[7:8], b[7:8]) - lapack[7:8]).max() < 1e-10 * np.abs(lapack).max()
     assert np.abs(np.einsum("nij,njm->nim", a, many) - b).max() < 1e-12
     bad = a.copy()
     bad[:, 0, 0] = -1.0
-    for n in (3, 200):
+    nan = a.copy()
+    nan[5, 1, 1] = np.nan
+    for n, m in ((1, bad), (3, bad), (200, bad), (200, nan)):
         with pytest.raises(np.linalg.LinAlgError, match="not positive definite"):
-            potentials.solve_spd(bad[:n], b[:n])
+            potentials.solve_spd(m[:n], b[:n])
