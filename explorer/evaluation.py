@@ -67,13 +67,13 @@ class Result:
     path_source: tuple = field(default=(), repr=False)
 
     @cached_property
-    def _path_geometry(self) -> tuple[np.ndarray, np.ndarray]:
+    def _path_geometry(self) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
         sk, ps = self.path_source
         n = len(self.coordinates)
         poses = kinematics.Poses(self.body_transforms, np.zeros((n, 0, 3)), np.zeros((n, 0, 3)),
                                  np.zeros((len(sk.bodies), 0), bool))
         geom = muscles.muscle_geometry(sk, ps, poses, self.coordinates, ())
-        return geom.points, geom.active
+        return geom.points, geom.active, geom.wrapped_points
 
     @property
     def path_points(self) -> np.ndarray:
@@ -85,6 +85,27 @@ class Result:
     def path_active(self) -> np.ndarray:
         """(N, P) bool: the path point is on the path at that posture."""
         return self._path_geometry[1]
+
+    @property
+    def drawn_paths(self) -> tuple[np.ndarray, np.ndarray]:
+        """Every muscle's path as drawn: (N, S, 3) points in ground, pivot at the origin, and (M,)
+        each muscle's first slot. A wrapping model's paths include the wrap tangent points where a
+        wrap object is on the path; S is fixed per model, so an inactive point, an unused wrap slot
+        or a muscle's trailing slots sit on a neighbour (zero-length segments). Drawing only."""
+        points, _, wrapped = self._path_geometry
+        if wrapped is None:
+            return points, self.path_start
+        return wrapped, self.path_source[1].extended_start
+
+    def drawn_path(self, i: int, muscle: str) -> np.ndarray:
+        """(K, 3) one muscle's drawn path at posture i (see `drawn_paths`), repeated points dropped."""
+        points, start = self.drawn_paths
+        m = self.muscles.index(muscle)
+        end = start[m + 1] if m + 1 < len(start) else points.shape[1]
+        p = points[i, start[m]:end]
+        keep = np.ones(len(p), bool)
+        keep[1:] = np.any(p[1:] != p[:-1], axis=1)
+        return p[keep]
 
     @property
     def support(self) -> np.ndarray:
@@ -146,7 +167,7 @@ def evaluate(model: Model, postures, pivot: str = "B", bilateral: bool = False, 
     if n < GROUPED_FROM:
         poses = kinematics.forward_kinematics(sk, q, wrt)
         geom = muscles.muscle_geometry(sk, ps, poses, q, wrt)
-        lengths, arms, points, active = geom.lengths, geom.moment_arms, geom.points, geom.active
+        lengths, arms, points, active, wrapped = geom.lengths, geom.moment_arms, geom.points, geom.active, geom.wrapped_points
     else:  # many postures: each muscle once per distinct pose of the joints it crosses
         poses = distinct_poses.forward_kinematics_distinct(sk, q)
         lengths, arms = distinct_poses.lengths_and_moment_arms(sk, ps, q, wrt)
@@ -175,7 +196,8 @@ def evaluate(model: Model, postures, pivot: str = "B", bilateral: bool = False, 
         body_transforms=transforms, path_start=ps.start, trunk=trunk, path_source=(sk, ps),
     )
     if points is not None:  # a by-product of the direct computation: kept, not recomputed
-        res.__dict__["_path_geometry"] = (points + shift3[:, None], active)
+        res.__dict__["_path_geometry"] = (points + shift3[:, None], active,
+                                          None if wrapped is None else wrapped + shift3[:, None])
     return res
 
 

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import InputError
-from .groups import groups_for
+from .groups import groups_for, model_muscle
 from .phases import EVENTS, Repetitions, normalise
 
 # Figure 4 of the paper (rectus femoris, gluteus maximus, biceps femoris long head) and the two
@@ -57,9 +57,10 @@ def resolve(muscles: list[str], names) -> tuple[list[str], list[list[str]]]:
         if name in groups:
             labels.append(f"{name} (mean of {len(groups[name])})" if len(groups[name]) > 1 else name)
             members.append(groups[name])
-        elif name in muscles:
-            labels.append(name.removesuffix("_r"))
-            members.append([name])
+        elif model_muscle(name, muscles):
+            own = model_muscle(name, muscles)
+            labels.append(own.removesuffix("_r"))
+            members.append([own])
         else:
             raise InputError(f"muscle {name!r}: neither a muscle of this model nor a group with members in it")
     return labels, members

@@ -22,6 +22,28 @@ GROUPS: dict[str, tuple[str, ...]] = {  # gait2354/gait2392 names, then LaiUhlri
 }
 
 
+# The same muscle under gait2354/gait2392's name and LaiUhlrich2022's, so that a name the paper's
+# figures use (rect_fem_r, bifemlh_r, ...) finds its muscle in any bundled model.
+SAME_MUSCLE = (("rect_fem_r", "recfem_r"), ("bifemlh_r", "bflh_r"), ("bifemsh_r", "bfsh_r"),
+               ("vas_med_r", "vasmed_r"), ("vas_int_r", "vasint_r"), ("vas_lat_r", "vaslat_r"),
+               ("med_gas_r", "gasmed_r"), ("lat_gas_r", "gaslat_r"), ("tib_ant_r", "tibant_r"),
+               ("tib_post_r", "tibpost_r"), ("glut_max1_r", "glmax1_r"), ("glut_max2_r", "glmax2_r"),
+               ("glut_max3_r", "glmax3_r"), ("glut_med1_r", "glmed1_r"), ("glut_med2_r", "glmed2_r"),
+               ("glut_med3_r", "glmed3_r"), ("add_long_r", "addlong_r"), ("add_brev_r", "addbrev_r"),
+               ("sar_r", "sart_r"), ("flex_dig_r", "fdl_r"), ("flex_hal_r", "fhl_r"), ("ext_dig_r", "edl_r"),
+               ("ext_hal_r", "ehl_r"), ("per_brev_r", "perbrev_r"), ("per_long_r", "perlong_r"))
+
+
+def model_muscle(name: str, muscles) -> str | None:
+    """`name` if the model has it, else the same muscle under the model's own name (SAME_MUSCLE), else None."""
+    if name in muscles:
+        return name
+    for names in SAME_MUSCLE:
+        if name in names:
+            return next((m for m in names if m in muscles), None)
+    return None
+
+
 def groups_for(muscles: list[str]) -> dict[str, list[str]]:
     """The groups with at least one member among `muscles`, each listing only those members."""
     have = set(muscles)

@@ -161,11 +161,27 @@ def read_sagittal_csv(path: str | Path) -> Trial:
     return Trial(path.stem, time, postures, marked, "momentum transfer" if marked is not None else "")
 
 
+def written_for(path: str | Path) -> str | None:
+    """The bundled model whose coordinate names and signs a bundled trial file follows
+    (assets/CREDITS.md); None for any other file."""
+    path = Path(path)
+    if path.suffix.lower() not in (".mot", ".sto") or path.resolve().parent != TRIALS_DIR.resolve():
+        return None
+    return "LaiUhlrich2022" if path.stem.endswith("_LaiUhlrich2022") else "gait2354"
+
+
 def read_trial(path: str | Path, model=None) -> Trial:
-    """A .mot/.sto (read with `model`'s coordinates and signs when given) or a .csv of sagittal angles."""
+    """A .mot/.sto (read with `model`'s coordinates and signs when given) or a .csv of sagittal angles.
+    A bundled trial is read with the model it is written for (`written_for`), whatever `model`: its
+    postures (sagittal angles) then hold for any model."""
     path = Path(path)
     suffix = path.suffix.lower()
     if suffix in (".mot", ".sto"):
+        own = written_for(path)
+        if own is not None:
+            from .model import load_model
+
+            model = load_model(own)
         return read_mot(path, model)
     if suffix == ".csv":
         return read_sagittal_csv(path)

@@ -102,3 +102,33 @@ def test_solve_spd_agrees_with_lapack_and_refuses_what_is_not_positive_definite(
     for n, m in ((1, bad), (3, bad), (200, bad), (200, nan)):
         with pytest.raises(np.linalg.LinAlgError, match="not positive definite"):
             potentials.solve_spd(m[:n], b[:n])
+
+
+def test_drawn_paths_of_a_wrapping_model_carry_the_tangent_points():
+    """LaiUhlrich2022 wraps: the drawn path adds points, and every added point lies on the surface
+    of one of that muscle's wrap cylinders (distance to its axis = its radius). An unwrapped
+    model draws exactly its path points."""
+    from explorer.kinematics import xyz_body_fixed
+
+    lai = explorer.load_model("LaiUhlrich2022")
+    res = explorer.evaluate(lai, [[0.0, 100.0, -100.0, 0.0], [0.0, 40.0, -20.0, 5.0]])
+    added = 0
+    for i in range(2):
+        for name in res.muscles:
+            drawn, via = res.drawn_path(i, name), res.muscle_path(i, name)
+            wraps = [lai.wrap_object(w.wrap_object) for w in lai.muscle(name).wraps]
+            for p in drawn:
+                if np.linalg.norm(via - p, axis=1).min() < 1e-12:
+                    continue
+                distances = []
+                for w in wraps:
+                    x = res.body_transforms[i, res.bodies.index(w.body)]
+                    r = x[:3, :3] @ xyz_body_fixed(w.rotation)
+                    d = p - (x[:3, :3] @ w.translation + x[:3, 3])
+                    distances.append(abs(np.linalg.norm(d - (d @ r[:, 2]) * r[:, 2]) - w.radius))
+                assert distances and min(distances) < 1e-9, (name, p)
+                added += 1
+    assert added >= 20
+    g = explorer.evaluate(explorer.load_model("gait2354"), [[0.0, 100.0, -100.0, 0.0]])
+    points, start = g.drawn_paths
+    assert np.array_equal(points, g.path_points) and np.array_equal(start, g.path_start)

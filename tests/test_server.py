@@ -127,3 +127,35 @@ def test_launch_bad_host_exits_2_naming_it(tmp_path):
         assert p.returncode == 2, p.stderr
         err = p.stderr.strip().splitlines()
         assert len(err) == 1 and "--host" in err[0] and host in err[0] and "in use" not in err[0], p.stderr
+
+
+@pytest.mark.parametrize("model", ["LaiUhlrich2022", "gait2392"])
+def test_launch_with_another_bundled_model_sets_up_the_whole_tab(model, tmp_path):
+    """`launch.py --model M`: a tab gets every panel (the trial's frame slider is built last of the
+    posture-related ones) and no failure, though the default trial is written in gait2354's names
+    and signs and Figure 4 names gait2354's muscles."""
+    import viser
+
+    from tests.viser_ws import ViserClient
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    p = _launch(port, "--model", model, tmp=tmp_path)
+    try:
+        _wait_serving(p)
+
+        async def visit():
+            c = ViserClient(f"ws://127.0.0.1:{port}", viser.__version__)
+            await c.connect()
+            built = await c.wait(lambda: "Frame" in c.sliders or c.red_notifications, 90)
+            await c.wait(lambda: False, 1.0)  # anything that fails right after
+            await c.close()
+            return built, c.red_notifications, c.rows
+
+        built, failures, rows = run_isolated(visit())
+        assert built and not failures, failures
+        assert rows is not None and abs(rows["knee"]) == 90  # gait2392 flexes the knee negative, LaiUhlrich2022 positive
+    finally:
+        p.terminate()
+        p.wait(10)

@@ -348,3 +348,40 @@ def test_trial_cli_bad_options(args, message):
 def test_default_trial_is_the_real_motion_capture():
     assert trial.DEFAULT_TRIAL.name == "opencap_sts_mocap.mot" and trial.DEFAULT_TRIAL.exists()
     assert trial.SYNTHETIC_TRIAL.exists()
+
+
+def test_a_bundled_trial_is_read_in_its_own_convention_whatever_the_model(tmp_path):
+    """The default trial is written in gait2354's names and signs (knee flexion negative): read for
+    LaiUhlrich2022 (knee flexion positive) it gives the same postures, and so does the copy
+    written for LaiUhlrich2022 at 50 Hz. The same file outside the bundle is read with the model
+    given, and refused for LaiUhlrich2022 as a file of another sign convention."""
+    lai = explorer.load_model("LaiUhlrich2022")
+    assert trial.written_for(trial.DEFAULT_TRIAL) == "gait2354"
+    assert trial.written_for(TRIALS_DIR / "opencap_sts_mocap_LaiUhlrich2022.mot") == "LaiUhlrich2022"
+    assert trial.written_for(trial.SYNTHETIC_TRIAL) is None  # sagittal angles: no model's convention
+    ours = trial.read_trial(trial.DEFAULT_TRIAL)
+    for_lai = trial.read_trial(trial.DEFAULT_TRIAL, lai)
+    np.testing.assert_array_equal(for_lai.postures, ours.postures)
+    at_50hz = trial.read_trial(TRIALS_DIR / "opencap_sts_mocap_LaiUhlrich2022.mot", lai)
+    same = np.searchsorted(ours.time, at_50hz.time)
+    np.testing.assert_allclose(at_50hz.postures, ours.postures[same], atol=1e-4)
+    copy = tmp_path / trial.DEFAULT_TRIAL.name
+    copy.write_bytes(trial.DEFAULT_TRIAL.read_bytes())
+    assert trial.written_for(copy) is None
+    with pytest.raises(InputError, match="knee_angle_r is -.* deg .*another sign convention"):
+        trial.read_trial(copy, lai)
+
+
+def test_figure4_finds_the_papers_muscles_under_another_models_names():
+    """Figure 4's default curves name gait2354's muscles (rect_fem_r, bifemlh_r, soleus_r): for
+    LaiUhlrich2022 they resolve to its own (recfem_r, bflh_r, soleus_r), and the curves are those
+    muscles' potentials."""
+    lai = explorer.load_model("LaiUhlrich2022")
+    t = trial.read_trial(trial.DEFAULT_TRIAL, lai)
+    res = explorer.evaluate(lai, t.postures)
+    fig = f4.figure4(res, trial.repetitions(t, res))
+    assert fig.members[0] == ["recfem_r"] and fig.members[2] == ["bflh_r"] and fig.members[4] == ["soleus_r"]
+    assert fig.labels[0] == "recfem" and len(fig.members[1]) == 3  # gluteus maximus: glmax1..3
+    assert fig.curves.shape[0] == 5  # five rises
+    values = f4.curve_values(res, fig.members)
+    np.testing.assert_array_equal(values[:, 0, 0], res.support[:, res.muscles.index("recfem_r")])

@@ -39,8 +39,7 @@ def sagittal_bounds(res, outlines, frames=None, margin=0.08):
             if not g.is_empty:
                 b = g.bounds
                 pts.append(np.array([b[:2], b[2:]]))
-    if res.path_points is not None:
-        pts.append(res.path_points[list(frames)][..., :2].reshape(-1, 2))
+    pts.append(res.drawn_paths[0][list(frames)][..., :2].reshape(-1, 2))
     p = np.concatenate(pts)
     lo, hi = p.min(axis=0) - margin, p.max(axis=0) + margin
     return (lo[0], hi[0]), (min(lo[1], -0.05), hi[1])
@@ -74,7 +73,7 @@ class SagittalView:
         self.bones.set_paths([outline_path(g) for _, g in outlines])
         segs, cols, widths = [], [], []
         for m, name in enumerate(res.muscles):
-            p = res.muscle_path(i, name)
+            p = res.drawn_path(i, name)
             if len(p) < 2:
                 continue
             segs.append(p[:, :2])

@@ -26,6 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 import explorer
+from explorer.groups import GROUPS, model_muscle
 from explorer.quantities import QUANTITIES, Quantity
 
 from .colors import symmetric_limit
@@ -63,7 +64,7 @@ class View:
 
 
 def default_muscle(muscles):
-    return "rect_fem_r" if "rect_fem_r" in muscles else muscles[0]
+    return model_muscle("rect_fem_r", muscles) or muscles[0]
 
 
 def thread_runner(fn):
@@ -315,6 +316,4 @@ class TabState(TeachingMixin):
 
 
 def _strength_ok(strength, muscles):
-    from explorer.groups import GROUPS
-
     return all(any(m in muscles for m in GROUPS.get(k, (k,))) for k in strength)

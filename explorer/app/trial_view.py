@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from explorer.groups import groups_for
+from explorer.groups import groups_for, model_muscle
 
 from . import figures
 
@@ -35,8 +35,9 @@ def curve_members(choice: str, selected: str, muscles: list[str], sum_groups: bo
                 out.append((f"{n} (mean of {len(groups[n])})", groups[n]))
             else:
                 out.extend((m.removesuffix("_r"), [m]) for m in groups[n])
-        elif n in muscles:
-            out.append((n.removesuffix("_r"), [n]))
+        elif model_muscle(n, muscles):
+            own = model_muscle(n, muscles)
+            out.append((own.removesuffix("_r"), [own]))
     return out
 
 

@@ -102,22 +102,18 @@ def meshes_for(cache, bodies) -> dict:
 
 
 def sagittal_muscles(res, i=0):
-    """(S, 2, 3) segments of every muscle path at posture i with a fixed count per model: an inactive
-    (conditional) path point sits on the previous active one, so its segments have zero length instead
-    of disappearing (the line buffer keeps its length); and (S,) the muscle index of each segment."""
-    pts = res.path_points[i].astype(np.float32)
-    active = res.path_active[i]
-    starts = list(res.path_start) + [pts.shape[0]]
+    """(S, 2, 3) segments of every muscle path at posture i as drawn (`Result.drawn_paths`: with a
+    wrapping model's tangent points) with a fixed count per model: an inactive (conditional) path
+    point or an unused wrap slot sits on a neighbour, so its segments have zero length instead of
+    disappearing (the line buffer keeps its length); and (S,) the muscle index of each segment."""
+    points, start = res.drawn_paths
+    pts = points[i].astype(np.float32)
+    ends = list(start[1:]) + [pts.shape[0]]
     segs, owner = [], []
     for m in range(len(res.muscles)):
-        p = pts[starts[m]:starts[m + 1]].copy()
-        a = active[starts[m]:starts[m + 1]]
-        if not a.any() or len(p) < 2:
+        p = pts[start[m]:ends[m]]
+        if len(p) < 2:
             continue
-        idx = np.where(a, np.arange(len(p)), -1)
-        idx = np.maximum.accumulate(idx)
-        idx[idx < 0] = int(np.argmax(a))  # leading inactive points: on the first active one
-        p = p[idx]
         segs.append(np.stack([p[:-1], p[1:]], axis=1))
         owner.append(np.full(len(p) - 1, m))
     return np.concatenate(segs), np.concatenate(owner)
