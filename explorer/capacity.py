@@ -145,7 +145,9 @@ def fibre_state(model: Model, muscles: list[str], lengths: np.ndarray) -> FibreS
     along = lengths - l_ts  # the fibre's projection on the line of action
     length = np.where(along >= pennated_along, np.sqrt(along ** 2 + width ** 2), pennated)
     length = np.maximum(length, clamp)
-    pennation = np.arcsin(np.clip(width / length, 0.0, 1.0))
+    # A fibre of no width (pennation 0) stays unpennated even when slack shortens it to nothing.
+    sine = np.divide(width, length, out=np.zeros(np.broadcast_shapes(np.shape(width), length.shape)), where=length > 0)
+    pennation = np.arcsin(np.clip(sine, 0.0, 1.0))
     normalized = length / l_opt
     k_shape = np.array([m.k_shape_active for m in ms])
     f_l = np.exp(-((normalized - 1.0) ** 2) / k_shape)  # Thelen 2003

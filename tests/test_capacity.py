@@ -141,3 +141,15 @@ def test_zonotope_is_the_hull_of_all_activation_corners():
     for p in v:
         assert np.min(np.linalg.norm(corners - p, axis=1)) < 1e-9
     assert len(v) == 2 * len(g)
+
+
+def test_an_unpennated_fibre_gone_slack_has_no_pennation_not_nan(gait2354):
+    """extobl_r (pennation 0) is shorter than its tendon slack length at θ = (-40, 75, -150) with
+    25° of posterior tilt: its fibre length is 0 and its pennation 0, not 0/0, so every
+    capacity stays a number."""
+    res = explorer.evaluate(gait2354, [[-40.0, 75.0, -150.0, -25.0]])
+    j = res.muscles.index("extobl_r")
+    fs = capacity.fibre_state(gait2354, res.muscles, res.lengths)
+    assert res.lengths[0, j] < gait2354.muscle("extobl_r").tendon_slack_length
+    assert fs.pennation[0, j] == 0.0 and np.isfinite(fs.pennation).all()
+    assert np.isfinite(capacity.maximum_contributions(gait2354, res)).all()
