@@ -20,6 +20,7 @@ from functools import lru_cache
 
 import numpy as np
 
+from .compiled import jit
 from .contact import PIVOTS, Contact
 from .errors import ModelError
 from .kinematics import Poses, Skeleton
@@ -53,10 +54,9 @@ def foot_landmarks(model: Model) -> FootLandmarks:
 
 @dataclass(frozen=True)
 class _MassProperties:
-    body_index: np.ndarray | None  # (B,) skeleton index of each body below; None: the skeleton's own order
     body_mass: np.ndarray  # (B,)
     body_com: np.ndarray  # (B, 3) body frame
-    body_inertia: np.ndarray  # (B, 3, 3)
+    body_inertia: np.ndarray  # (B, 3, 3) body frame, about the COM
     membership: np.ndarray  # (4, B) 1 where body b belongs to link l
     link_of_body: np.ndarray  # (B,)
     weights: np.ndarray  # (4, B) mass fraction of body b in link l
@@ -71,9 +71,7 @@ class _MassProperties:
 def _mass_properties(sk: Skeleton, bilateral: bool) -> _MassProperties:
     sm = sagittal_model(sk.model)
     link_of = {b: i for i, link in enumerate(sm.links) for b in link}
-    # In the skeleton's own body order where it holds just these bodies: no gather per call.
     names = list(sk.bodies) if set(sk.bodies) == set(sm.bodies) else list(sm.bodies)
-    index = None if names == list(sk.bodies) else np.array([sk.index(b) for b in names])
     bodies = [sk.model.bodies[b] for b in names]
     mass = np.array([b.mass for b in bodies])
     link_of_body = np.array([link_of[b] for b in names])
@@ -82,8 +80,9 @@ def _mass_properties(sk: Skeleton, bilateral: bool) -> _MassProperties:
     factor = np.array([2.0, 2.0, 2.0, 1.0]) if bilateral else np.ones(4)
     joint_index = [sk.index(b) for b in sm.joints]
     com = np.array([b.mass_center for b in bodies])
-    point_body = np.array([sk.index(b) for b in names] + joint_index + [sk.index(HEEL_BODY), sk.index(TOE_BODY)])
-    return _MassProperties(index, mass, com, np.array([b.inertia for b in bodies]),
+    point_body = np.array([sk.index(b) for b in names] + joint_index + [sk.index(HEEL_BODY), sk.index(TOE_BODY)],
+                          np.int64)
+    return _MassProperties(mass, com, np.array([b.inertia for b in bodies]),
                            membership, link_of_body, membership * mass / link_total[:, None],
                            np.array(joint_index), factor, factor * link_total, point_body,
                            np.concatenate([com, np.asarray(sm.joint_centres, float).reshape(3, 3)]))
@@ -112,17 +111,24 @@ class PlanarModel:
         return self.contact.welded_foot
 
 
-def _sagittal_point(x: np.ndarray, local: np.ndarray) -> np.ndarray:
-    """(..., 2) ground x, y of body-frame points `local` (..., 3) under transforms x (..., 4, 4)."""
-    return (x[..., :2, 0] * local[..., 0:1] + x[..., :2, 1] * local[..., 1:2] + x[..., :2, 2] * local[..., 2:3]
-            + x[..., :2, 3])
-
-
-def _ground_izz(x: np.ndarray, inertia: np.ndarray) -> np.ndarray:
-    """(..., ) each body's inertia about the ground z axis, r_z I r_z^T with r_z the third row of R."""
-    r = x[..., 2, :3]
-    rr = (r[..., :, None] * r[..., None, :]).reshape(r.shape[:-1] + (9,))  # r_j r_k, flattened
-    return np.einsum("...bk,bk->...b", rr, inertia.reshape(-1, 9))
+@jit
+def _place(x, point_body, local, inertia_body, inertia, points, izz):
+    """Under body transforms x (N, B, 4, 4): points (N, P, 2), the ground x, y of body-frame points
+    `local` (P, 3) fixed in bodies `point_body`; izz (N, K), the inertia (K, 3, 3) of bodies
+    `inertia_body` about the ground z axis, r_z I r_z^T with r_z the third row of R."""
+    for n in range(x.shape[0]):
+        for p in range(point_body.shape[0]):
+            b = point_body[p]
+            for r in range(2):
+                points[n, p, r] = (x[n, b, r, 0] * local[p, 0] + x[n, b, r, 1] * local[p, 1]
+                                   + x[n, b, r, 2] * local[p, 2] + x[n, b, r, 3])
+        for k in range(inertia_body.shape[0]):
+            b = inertia_body[k]
+            total = 0.0
+            for i in range(3):
+                for j in range(3):
+                    total += x[n, b, 2, i] * inertia[k, i, j] * x[n, b, 2, j]
+            izz[n, k] = total
 
 
 def planar_model(sk: Skeleton, poses: Poses, landmarks: FootLandmarks, contact: Contact = Contact(),
@@ -133,11 +139,10 @@ def planar_model(sk: Skeleton, poses: Poses, landmarks: FootLandmarks, contact: 
     # Every point fixed in a body that the model needs, placed at once: the bodies' COMs, the
     # ankle, knee and hip centres (each its child frame's origin) and the heel and toe landmarks.
     local = np.concatenate([mp.point_local, landmarks.heel[None], landmarks.toe[None]])
-    points = _sagittal_point(x[:, mp.point_body], local)  # (N, B + 5, 2)
+    points, body_izz = np.empty((len(x), len(local), 2)), np.empty((len(x), nb))
+    _place(np.ascontiguousarray(x), mp.point_body, local, mp.point_body[:nb], mp.body_inertia, points, body_izz)
     body_com = points[:, :nb]
     ankle, knee, hip, heel, toe = (points[:, nb + i] for i in range(5))
-    xb = x if mp.body_index is None else x[:, mp.body_index]  # (N, B, 4, 4)
-    body_izz = _ground_izz(xb, mp.body_inertia)
     # Link COM: mass-weighted; link Izz: parallel-axis theorem about it (in-plane distances).
     com = np.einsum("lb,nba->nla", mp.weights, body_com)
     d = body_com - com[:, mp.link_of_body]

@@ -171,17 +171,10 @@ def written_for(path: str | Path) -> str | None:
 
 
 def read_trial(path: str | Path, model=None) -> Trial:
-    """A .mot/.sto (read with `model`'s coordinates and signs when given) or a .csv of sagittal angles.
-    A bundled trial is read with the model it is written for (`written_for`), whatever `model`: its
-    postures (sagittal angles) then hold for any model."""
+    """A .mot/.sto (read with `model`'s coordinates and signs when given) or a .csv of sagittal angles."""
     path = Path(path)
     suffix = path.suffix.lower()
     if suffix in (".mot", ".sto"):
-        own = written_for(path)
-        if own is not None:
-            from .model import load_model
-
-            model = load_model(own)
         return read_mot(path, model)
     if suffix == ".csv":
         return read_sagittal_csv(path)
@@ -218,10 +211,17 @@ def right_foot_stance(grf_path: str | Path, time: np.ndarray, right_heel_z: floa
 
 
 def load_trial(path: str | Path, grf_path: str | Path | None = None, threshold: float = STANCE_THRESHOLD_N,
-               model=None) -> Trial:
+               model=None, bundled_as_written: bool = False) -> Trial:
     """A trial (with `model`'s coordinates and signs when given) and, when given, its ground reaction
     forces marking right-foot stance: both files are read whole before the Trial is returned (a bad GRF
-    file leaves nothing half-loaded)."""
+    file leaves nothing half-loaded). `bundled_as_written`: a bundled trial is read with the model it
+    is written for (`written_for`) instead, its postures (sagittal angles) then holding for any model:
+    the explorer's default and overlay recordings, which no user chose for their model."""
+    own = written_for(path) if bundled_as_written else None
+    if own is not None:
+        from .model import load_model
+
+        model = load_model(own)
     t = read_trial(path, model)
     if grf_path is not None:
         t = replace(t, marked=right_foot_stance(grf_path, t.time, threshold=threshold), marked_label="stance")

@@ -350,26 +350,27 @@ def test_default_trial_is_the_real_motion_capture():
     assert trial.SYNTHETIC_TRIAL.exists()
 
 
-def test_a_bundled_trial_is_read_in_its_own_convention_whatever_the_model(tmp_path):
-    """The default trial is written in gait2354's names and signs (knee flexion negative): read for
-    LaiUhlrich2022 (knee flexion positive) it gives the same postures, and so does the copy
-    written for LaiUhlrich2022 at 50 Hz. The same file outside the bundle is read with the model
-    given, and refused for LaiUhlrich2022 as a file of another sign convention."""
+def test_the_explorer_reads_a_bundled_trial_in_its_own_convention_whatever_the_model(tmp_path):
+    """The default trial is written in gait2354's names and signs (knee flexion negative): read
+    `bundled_as_written` for LaiUhlrich2022 (knee flexion positive) it gives the same postures, and
+    so does the copy written for LaiUhlrich2022 at 50 Hz. Without it, or for the same file outside
+    the bundle, the file is read with the model given and refused as another sign convention."""
     lai = explorer.load_model("LaiUhlrich2022")
     assert trial.written_for(trial.DEFAULT_TRIAL) == "gait2354"
     assert trial.written_for(TRIALS_DIR / "opencap_sts_mocap_LaiUhlrich2022.mot") == "LaiUhlrich2022"
     assert trial.written_for(trial.SYNTHETIC_TRIAL) is None  # sagittal angles: no model's convention
-    ours = trial.read_trial(trial.DEFAULT_TRIAL)
-    for_lai = trial.read_trial(trial.DEFAULT_TRIAL, lai)
+    ours = trial.load_trial(trial.DEFAULT_TRIAL)
+    for_lai = trial.load_trial(trial.DEFAULT_TRIAL, model=lai, bundled_as_written=True)
     np.testing.assert_array_equal(for_lai.postures, ours.postures)
-    at_50hz = trial.read_trial(TRIALS_DIR / "opencap_sts_mocap_LaiUhlrich2022.mot", lai)
+    at_50hz = trial.load_trial(TRIALS_DIR / "opencap_sts_mocap_LaiUhlrich2022.mot", bundled_as_written=True)
     same = np.searchsorted(ours.time, at_50hz.time)
     np.testing.assert_allclose(at_50hz.postures, ours.postures[same], atol=1e-4)
     copy = tmp_path / trial.DEFAULT_TRIAL.name
     copy.write_bytes(trial.DEFAULT_TRIAL.read_bytes())
     assert trial.written_for(copy) is None
-    with pytest.raises(InputError, match="knee_angle_r is -.* deg .*another sign convention"):
-        trial.read_trial(copy, lai)
+    for path, flag in ((trial.DEFAULT_TRIAL, False), (copy, True)):
+        with pytest.raises(InputError, match="knee_angle_r is -.* deg .*another sign convention"):
+            trial.load_trial(path, model=lai, bundled_as_written=flag)
 
 
 def test_figure4_finds_the_papers_muscles_under_another_models_names():
@@ -377,7 +378,7 @@ def test_figure4_finds_the_papers_muscles_under_another_models_names():
     LaiUhlrich2022 they resolve to its own (recfem_r, bflh_r, soleus_r), and the curves are those
     muscles' potentials."""
     lai = explorer.load_model("LaiUhlrich2022")
-    t = trial.read_trial(trial.DEFAULT_TRIAL, lai)
+    t = trial.load_trial(trial.DEFAULT_TRIAL, model=lai, bundled_as_written=True)
     res = explorer.evaluate(lai, t.postures)
     fig = f4.figure4(res, trial.repetitions(t, res))
     assert fig.members[0] == ["recfem_r"] and fig.members[2] == ["bflh_r"] and fig.members[4] == ["soleus_r"]

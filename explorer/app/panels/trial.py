@@ -44,7 +44,8 @@ def _read_trial(path_key, grf_key, model):
         guess = path.with_name(path.name.replace("_ik", "_grf"))
         if guess != path and guess.exists():
             grf_path = guess
-    return trials.load_trial(path, grf_path, model=model)  # both files read whole before anything changes
+    # both files read whole before anything changes; a bundled recording in its own names and signs
+    return trials.load_trial(path, grf_path, model=model, bundled_as_written=True)
 
 
 class TrialPanel:
@@ -190,7 +191,8 @@ class TrialPanel:
 
     def _pick_overlay(self):
         name = OVERLAYS[self.overlay.value]
-        self._set_overlay(None if name is None else trials.load_trial(trials.TRIALS_DIR / name, model=self.state.model))
+        self._set_overlay(None if name is None else trials.load_trial(
+            trials.TRIALS_DIR / name, model=self.state.model, bundled_as_written=True))
 
     def _on_overlay_upload(self, f):
         self._set_overlay(uploads.read_trial_upload(f.name, f.content, self.state.model))  # no file stays behind
