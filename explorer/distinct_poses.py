@@ -8,6 +8,7 @@ from functools import lru_cache
 
 import numpy as np
 
+from .compiled import jit
 from .kinematics import Poses, Skeleton, _moves, enforce_couplers, forward_kinematics
 from .model import Muscle
 from .muscles import PathSet, muscle_geometry, path_set
@@ -38,7 +39,7 @@ def distinct_rows(q: np.ndarray, cols, codes: dict | None = None) -> tuple[np.nd
     and each row's group (N,). Exact: per-column integer codes combined in mixed radix (np.unique
     with axis=0 is several times slower). `codes` caches each column's codes between calls."""
     codes = {} if codes is None else codes
-    key = np.zeros(len(q), dtype=np.int64)
+    key, size = np.zeros(len(q), dtype=np.int64), 1
     for c in cols:
         if c not in codes:
             col = q[:, c]
@@ -50,8 +51,18 @@ def distinct_rows(q: np.ndarray, cols, codes: dict | None = None) -> tuple[np.nd
         count, code = codes[c]
         if count > 1:
             key = key * count + code
-    _, first, inverse = np.unique(key, return_index=True, return_inverse=True)
-    return first, inverse.reshape(-1)
+            size = size * count
+    if size > 4 * len(q) + 1024:  # sparse keys: sort them
+        _, first, inverse = np.unique(key, return_index=True, return_inverse=True)
+        return first, inverse.reshape(-1)
+    # Dense keys: the distinct ones in increasing order (np.unique's) by marking, without a sort.
+    seen = np.zeros(size, bool)
+    seen[key] = True
+    rank = np.cumsum(seen) - 1
+    inverse = rank[key]
+    first = np.empty(rank[-1] + 1, np.int64)
+    first[inverse[::-1]] = np.arange(len(q) - 1, -1, -1)  # the last write is each one's first row
+    return first, inverse
 
 
 def forward_kinematics_distinct(sk: Skeleton, q: np.ndarray) -> Poses:
@@ -111,24 +122,28 @@ def lengths_and_moment_arms(sk: Skeleton, ps: PathSet, q: np.ndarray, wrt: tuple
     this visits hundreds of poses instead of thousands. Same numbers as `muscle_geometry`."""
     q = enforce_couplers(sk, q)
     n, m = q.shape[0], len(ps.muscles)
-    groups = _muscle_groups(sk, tuple(ps.names))
-    # Filled group after group (contiguous blocks), put back in the muscles' order at the end.
-    order = np.array([i for _, members in groups for i in members])
-    lengths = np.empty((n, m))
+    lengths = np.empty((n, m, 1))
     arms = np.empty((n, m, len(wrt)))
     codes: dict = {}  # each coordinate column's codes, computed once for every group
-    at = 0
-    for cols, members in groups:
+    for cols, members in _muscle_groups(sk, tuple(ps.names)):
         first, inverse = distinct_rows(q, cols, codes)
         qu = q[first]
         sub = path_set(sk, [ps.muscles[i].name for i in members])
         g = muscle_geometry(sk, sub, forward_kinematics(sk, qu, wrt), qu, wrt)
-        block = slice(at, at + len(members))
-        lengths[:, block] = np.take(g.lengths, inverse, axis=0)
-        arms[:, block] = np.take(g.moment_arms, inverse, axis=0)
-        at += len(members)
-    back = np.argsort(order)
-    return np.take(lengths, back, axis=1), np.take(arms, back, axis=1)
+        where = np.array(members, np.int64)
+        _gather(np.ascontiguousarray(g.lengths[..., None]), inverse, where, lengths)
+        _gather(np.ascontiguousarray(g.moment_arms), inverse, where, arms)
+    return lengths[..., 0], arms
+
+
+@jit
+def _gather(values, inverse, columns, out):
+    """out[n, columns[j]] = values[inverse[n], j] for values (U, J, K), out (N, M, K)."""
+    for n in range(inverse.shape[0]):
+        u = inverse[n]
+        for j in range(columns.shape[0]):
+            for k in range(values.shape[2]):
+                out[n, columns[j], k] = values[u, j, k]
 
 
 def spanned_groups(sk: Skeleton, ps: PathSet, q: np.ndarray):

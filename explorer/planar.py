@@ -112,23 +112,34 @@ class PlanarModel:
 
 
 @jit
-def _place(x, point_body, local, inertia_body, inertia, points, izz):
-    """Under body transforms x (N, B, 4, 4): points (N, P, 2), the ground x, y of body-frame points
-    `local` (P, 3) fixed in bodies `point_body`; izz (N, K), the inertia (K, 3, 3) of bodies
-    `inertia_body` about the ground z axis, r_z I r_z^T with r_z the third row of R."""
+def _lumped_links(x, point_body, local, inertia, mass, link, fraction, factor, points, com, izz):
+    """Under body transforms x (N, B', 4, 4): points (N, P, 2), the ground x, y of body-frame points
+    `local` (P, 3) fixed in bodies `point_body` (the first B: each body's COM); each link's COM
+    (N, 4, 2), the mass-weighted mean of its bodies' (`fraction`: a body's share of its link's
+    mass), and its inertia about it (N, 4), sum over its bodies of r_z I r_z^T (about the ground z
+    axis, r_z the third row of R) + m d^2 (parallel axes, in-plane distance), times `factor`."""
+    nb = mass.shape[0]
     for n in range(x.shape[0]):
         for p in range(point_body.shape[0]):
             b = point_body[p]
             for r in range(2):
                 points[n, p, r] = (x[n, b, r, 0] * local[p, 0] + x[n, b, r, 1] * local[p, 1]
                                    + x[n, b, r, 2] * local[p, 2] + x[n, b, r, 3])
-        for k in range(inertia_body.shape[0]):
-            b = inertia_body[k]
-            total = 0.0
+        com[n, :, :] = 0.0
+        izz[n, :] = 0.0
+        for k in range(nb):
+            com[n, link[k], 0] += fraction[k] * points[n, k, 0]
+            com[n, link[k], 1] += fraction[k] * points[n, k, 1]
+        for k in range(nb):
+            b, l = point_body[k], link[k]
+            own = 0.0
             for i in range(3):
                 for j in range(3):
-                    total += x[n, b, 2, i] * inertia[k, i, j] * x[n, b, 2, j]
-            izz[n, k] = total
+                    own += x[n, b, 2, i] * inertia[k, i, j] * x[n, b, 2, j]
+            dx, dy = points[n, k, 0] - com[n, l, 0], points[n, k, 1] - com[n, l, 1]
+            izz[n, l] += own + mass[k] * (dx * dx + dy * dy)
+        for l in range(4):
+            izz[n, l] *= factor[l]
 
 
 def planar_model(sk: Skeleton, poses: Poses, landmarks: FootLandmarks, contact: Contact = Contact(),
@@ -139,15 +150,11 @@ def planar_model(sk: Skeleton, poses: Poses, landmarks: FootLandmarks, contact: 
     # Every point fixed in a body that the model needs, placed at once: the bodies' COMs, the
     # ankle, knee and hip centres (each its child frame's origin) and the heel and toe landmarks.
     local = np.concatenate([mp.point_local, landmarks.heel[None], landmarks.toe[None]])
-    points, body_izz = np.empty((len(x), len(local), 2)), np.empty((len(x), nb))
-    _place(np.ascontiguousarray(x), mp.point_body, local, mp.point_body[:nb], mp.body_inertia, points, body_izz)
-    body_com = points[:, :nb]
+    n = len(x)
+    points, com, inertia = np.empty((n, len(local), 2)), np.empty((n, 4, 2)), np.empty((n, 4))
+    _lumped_links(np.ascontiguousarray(x), mp.point_body, local, mp.body_inertia, mp.body_mass, mp.link_of_body,
+                  mp.weights[mp.link_of_body, np.arange(nb)], mp.factor, points, com, inertia)
     ankle, knee, hip, heel, toe = (points[:, nb + i] for i in range(5))
-    # Link COM: mass-weighted; link Izz: parallel-axis theorem about it (in-plane distances).
-    com = np.einsum("lb,nba->nla", mp.weights, body_com)
-    d = body_com - com[:, mp.link_of_body]
-    d2 = d[..., 0] ** 2 + d[..., 1] ** 2
-    inertia = (body_izz + mp.body_mass * d2) @ mp.membership.T * mp.factor
     ct = toe - heel
     t = ((ankle - heel) * ct).sum(-1) / (ct * ct).sum(-1)
     b_point = heel + t[:, None] * ct  # foot of the perpendicular from A to CT

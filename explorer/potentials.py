@@ -30,14 +30,17 @@ def generalized_forces(moment_arms: np.ndarray, contact: Contact = Contact(),
     others."""
     n, m, _ = moment_arms.shape
     s_ankle, s_knee, s_hip = signs[:3]
-    r = np.zeros((n, 4, m))
-    r[:, 1] = -s_ankle * moment_arms[..., ANKLE]
-    r[:, 2] = -s_knee * moment_arms[..., KNEE]
-    r[:, 3] = -s_hip * moment_arms[..., HIP]
+    free = contact.free_joints  # contiguous: 0..3, or 1..3 with the welded foot
+    r = np.zeros((n, len(free), m))
+    r[:, 1 - free[0]] = -s_ankle * moment_arms[..., ANKLE]
+    r[:, 2 - free[0]] = -s_knee * moment_arms[..., KNEE]
+    r[:, 3 - free[0]] = -s_hip * moment_arms[..., HIP]
     if ankle_rates is not None:
-        r[:, 1] = 0.0
-        r += ankle_rates[:, :, None] * moment_arms[:, None, :, ANKLE]
-    return r[:, contact.free_joints]
+        r[:, 1 - free[0]] = 0.0
+        ankle = moment_arms[..., ANKLE]
+        for j in free:
+            r[:, j - free[0]] += ankle_rates[:, j, None] * ankle
+    return r
 
 
 def joint_potentials(mass_matrix: np.ndarray, generalized_forces: np.ndarray) -> np.ndarray:
