@@ -20,6 +20,7 @@ from functools import lru_cache
 
 import numpy as np
 
+from .compiled import jit
 from .contact import PIVOTS, Contact
 from .errors import ModelError
 from .kinematics import Poses, Skeleton
@@ -53,34 +54,38 @@ def foot_landmarks(model: Model) -> FootLandmarks:
 
 @dataclass(frozen=True)
 class _MassProperties:
-    body_index: np.ndarray | None  # (B,) skeleton index of each body below; None: the skeleton's own order
     body_mass: np.ndarray  # (B,)
     body_com: np.ndarray  # (B, 3) body frame
-    body_inertia: np.ndarray  # (B, 3, 3)
+    body_inertia: np.ndarray  # (B, 3, 3) body frame, about the COM
     membership: np.ndarray  # (4, B) 1 where body b belongs to link l
     link_of_body: np.ndarray  # (B,)
     weights: np.ndarray  # (4, B) mass fraction of body b in link l
     joint_index: np.ndarray  # (3,) skeleton index of the ankle, knee and hip joints' child bodies
     factor: np.ndarray  # (4,) 2 for the legs when both move together
     link_mass: np.ndarray  # (4,) kg, factor included
+    point_body: np.ndarray  # (B + 5,) skeleton index: each body, the ankle, knee, hip children, calcn, toes
+    point_local: np.ndarray  # (B + 3, 3) each body's COM, then the ankle, knee and hip centres
 
 
 @lru_cache(maxsize=32)
 def _mass_properties(sk: Skeleton, bilateral: bool) -> _MassProperties:
     sm = sagittal_model(sk.model)
     link_of = {b: i for i, link in enumerate(sm.links) for b in link}
-    # In the skeleton's own body order where it holds just these bodies: no gather per call.
     names = list(sk.bodies) if set(sk.bodies) == set(sm.bodies) else list(sm.bodies)
-    index = None if names == list(sk.bodies) else np.array([sk.index(b) for b in names])
     bodies = [sk.model.bodies[b] for b in names]
     mass = np.array([b.mass for b in bodies])
     link_of_body = np.array([link_of[b] for b in names])
     membership = (link_of_body[None, :] == np.arange(4)[:, None]).astype(float)
     link_total = membership @ mass
     factor = np.array([2.0, 2.0, 2.0, 1.0]) if bilateral else np.ones(4)
-    return _MassProperties(index, mass, np.array([b.mass_center for b in bodies]), np.array([b.inertia for b in bodies]),
+    joint_index = [sk.index(b) for b in sm.joints]
+    com = np.array([b.mass_center for b in bodies])
+    point_body = np.array([sk.index(b) for b in names] + joint_index + [sk.index(HEEL_BODY), sk.index(TOE_BODY)],
+                          np.int64)
+    return _MassProperties(mass, com, np.array([b.inertia for b in bodies]),
                            membership, link_of_body, membership * mass / link_total[:, None],
-                           np.array([sk.index(b) for b in sm.joints]), factor, factor * link_total)
+                           np.array(joint_index), factor, factor * link_total, point_body,
+                           np.concatenate([com, np.asarray(sm.joint_centres, float).reshape(3, 3)]))
 
 
 @dataclass(frozen=True)
@@ -106,45 +111,58 @@ class PlanarModel:
         return self.contact.welded_foot
 
 
-def _sagittal_point(x: np.ndarray, local: np.ndarray) -> np.ndarray:
-    """(..., 2) ground x, y of body-frame points `local` (..., 3) under transforms x (..., 4, 4)."""
-    return (x[..., :2, 0] * local[..., 0:1] + x[..., :2, 1] * local[..., 1:2] + x[..., :2, 2] * local[..., 2:3]
-            + x[..., :2, 3])
-
-
-def _ground_izz(x: np.ndarray, inertia: np.ndarray) -> np.ndarray:
-    """(..., ) each body's inertia about the ground z axis, r_z I r_z^T with r_z the third row of R."""
-    r = x[..., 2, :3]
-    rr = (r[..., :, None] * r[..., None, :]).reshape(r.shape[:-1] + (9,))  # r_j r_k, flattened
-    return np.einsum("...bk,bk->...b", rr, inertia.reshape(-1, 9))
+@jit
+def _lumped_links(x, point_body, local, inertia, mass, link, fraction, factor, points, com, izz):
+    """Under body transforms x (N, B', 4, 4): points (N, P, 2), the ground x, y of body-frame points
+    `local` (P, 3) fixed in bodies `point_body` (the first B: each body's COM); each link's COM
+    (N, 4, 2), the mass-weighted mean of its bodies' (`fraction`: a body's share of its link's
+    mass), and its inertia about it (N, 4), sum over its bodies of r_z I r_z^T (about the ground z
+    axis, r_z the third row of R) + m d^2 (parallel axes, in-plane distance), times `factor`."""
+    nb = mass.shape[0]
+    for n in range(x.shape[0]):
+        for p in range(point_body.shape[0]):
+            b = point_body[p]
+            for r in range(2):
+                points[n, p, r] = (x[n, b, r, 0] * local[p, 0] + x[n, b, r, 1] * local[p, 1]
+                                   + x[n, b, r, 2] * local[p, 2] + x[n, b, r, 3])
+        com[n, :, :] = 0.0
+        izz[n, :] = 0.0
+        for k in range(nb):
+            com[n, link[k], 0] += fraction[k] * points[n, k, 0]
+            com[n, link[k], 1] += fraction[k] * points[n, k, 1]
+        for k in range(nb):
+            b, l = point_body[k], link[k]
+            own = 0.0
+            for i in range(3):
+                for j in range(3):
+                    own += x[n, b, 2, i] * inertia[k, i, j] * x[n, b, 2, j]
+            dx, dy = points[n, k, 0] - com[n, l, 0], points[n, k, 1] - com[n, l, 1]
+            izz[n, l] += own + mass[k] * (dx * dx + dy * dy)
+        for l in range(4):
+            izz[n, l] *= factor[l]
 
 
 def planar_model(sk: Skeleton, poses: Poses, landmarks: FootLandmarks, contact: Contact = Contact(),
                  bilateral: bool = False) -> PlanarModel:
     x = poses.transforms
     mp = _mass_properties(sk, bilateral)
-    xb = x if mp.body_index is None else x[:, mp.body_index]  # (N, 7, 4, 4)
-    body_com = _sagittal_point(xb, mp.body_com)  # (N, 7, 2)
-    body_izz = _ground_izz(xb, mp.body_inertia)
-    # Link COM: mass-weighted; link Izz: parallel-axis theorem about it (in-plane distances).
-    com = (body_com.transpose(0, 2, 1).reshape(-1, len(mp.body_mass)) @ mp.weights.T).reshape(-1, 2, 4).transpose(0, 2, 1)
-    d = body_com - com[:, mp.link_of_body]
-    d2 = d[..., 0] ** 2 + d[..., 1] ** 2
-    inertia = (body_izz + mp.body_mass * d2) @ mp.membership.T * mp.factor
-    mass = mp.link_mass
-    centres = sagittal_model(sk.model).joint_centres
-    # Each joint's centre: its child frame's origin (the child body's own where they coincide).
-    ankle, knee, hip = (x[:, i, :2, 3] + (x[:, i, :2, :3] @ c if c.any() else 0.0) for i, c in zip(mp.joint_index, centres))
-    heel = _sagittal_point(x[:, sk.index(HEEL_BODY)], landmarks.heel)
-    toe = _sagittal_point(x[:, sk.index(TOE_BODY)], landmarks.toe)
+    nb = len(mp.body_mass)
+    # Every point fixed in a body that the model needs, placed at once: the bodies' COMs, the
+    # ankle, knee and hip centres (each its child frame's origin) and the heel and toe landmarks.
+    local = np.concatenate([mp.point_local, landmarks.heel[None], landmarks.toe[None]])
+    n = len(x)
+    points, com, inertia = np.empty((n, len(local), 2)), np.empty((n, 4, 2)), np.empty((n, 4))
+    _lumped_links(np.ascontiguousarray(x), mp.point_body, local, mp.body_inertia, mp.body_mass, mp.link_of_body,
+                  mp.weights[mp.link_of_body, np.arange(nb)], mp.factor, points, com, inertia)
+    ankle, knee, hip, heel, toe = (points[:, nb + i] for i in range(5))
     ct = toe - heel
     t = ((ankle - heel) * ct).sum(-1) / (ct * ct).sum(-1)
     b_point = heel + t[:, None] * ct  # foot of the perpendicular from A to CT
     origin = {"B": b_point, "C": heel, "T": toe}[contact.pivot]
     shift = -origin
     joints = np.stack([origin, ankle, knee, hip], axis=1) + shift[:, None]
-    return PlanarModel(joints, com + shift[:, None], mass, inertia, heel + shift, toe + shift, b_point + shift,
-                       shift, contact)
+    return PlanarModel(joints, com + shift[:, None], mp.link_mass, inertia, heel + shift, toe + shift,
+                       b_point + shift, shift, contact)
 
 
 def link_com_jacobians(pm: PlanarModel) -> np.ndarray:

@@ -161,6 +161,15 @@ def read_sagittal_csv(path: str | Path) -> Trial:
     return Trial(path.stem, time, postures, marked, "momentum transfer" if marked is not None else "")
 
 
+def written_for(path: str | Path) -> str | None:
+    """The bundled model whose coordinate names and signs a bundled trial file follows
+    (assets/CREDITS.md); None for any other file."""
+    path = Path(path)
+    if path.suffix.lower() not in (".mot", ".sto") or path.resolve().parent != TRIALS_DIR.resolve():
+        return None
+    return "LaiUhlrich2022" if path.stem.endswith("_LaiUhlrich2022") else "gait2354"
+
+
 def read_trial(path: str | Path, model=None) -> Trial:
     """A .mot/.sto (read with `model`'s coordinates and signs when given) or a .csv of sagittal angles."""
     path = Path(path)
@@ -202,10 +211,17 @@ def right_foot_stance(grf_path: str | Path, time: np.ndarray, right_heel_z: floa
 
 
 def load_trial(path: str | Path, grf_path: str | Path | None = None, threshold: float = STANCE_THRESHOLD_N,
-               model=None) -> Trial:
+               model=None, bundled_as_written: bool = False) -> Trial:
     """A trial (with `model`'s coordinates and signs when given) and, when given, its ground reaction
     forces marking right-foot stance: both files are read whole before the Trial is returned (a bad GRF
-    file leaves nothing half-loaded)."""
+    file leaves nothing half-loaded). `bundled_as_written`: a bundled trial is read with the model it
+    is written for (`written_for`) instead, its postures (sagittal angles) then holding for any model:
+    the explorer's default and overlay recordings, which no user chose for their model."""
+    own = written_for(path) if bundled_as_written else None
+    if own is not None:
+        from .model import load_model
+
+        model = load_model(own)
     t = read_trial(path, model)
     if grf_path is not None:
         t = replace(t, marked=right_foot_stance(grf_path, t.time, threshold=threshold), marked_label="stance")

@@ -83,19 +83,52 @@ def test_angle_bounds():
         posture.as_postures([[1e308, 1e308, -90, 0]])  # finite, but their sum overflows: refused at the edge
 
 
-def test_solve_spd_both_ways(gait2354):
-    """A few postures go to LAPACK, many to the vectorised elimination: the same solution, and
-    both refuse a matrix that is not positive definite."""
+def test_solve_spd_agrees_with_lapack_and_refuses_what_is_not_positive_definite(gait2354):
+    """The compiled elimination gives LAPACK's solution, for one posture and for many, and
+    refuses a matrix that is not positive definite (or not finite)."""
     from explorer import potentials
 
     res = explorer.evaluate(gait2354, explorer.momentum_transfer_grid()[:200])
     a, b = res.mass_matrix, res.generalized_forces
     many = potentials.solve_spd(a, b)
-    few = np.concatenate([potentials.solve_spd(a[i:i + 10], b[i:i + 10]) for i in range(0, 200, 10)])
-    assert np.abs(many - few).max() < 1e-12 * np.abs(many).max()
+    lapack = np.linalg.solve(a, b)
+    assert np.abs(many - lapack).max() < 1e-10 * np.abs(lapack).max()
+    assert np.abs(potentials.solve_spd(a[7:8], b[7:8]) - lapack[7:8]).max() < 1e-10 * np.abs(lapack).max()
     assert np.abs(np.einsum("nij,njm->nim", a, many) - b).max() < 1e-12
     bad = a.copy()
     bad[:, 0, 0] = -1.0
-    for n in (3, 200):
+    nan = a.copy()
+    nan[5, 1, 1] = np.nan
+    for n, m in ((1, bad), (3, bad), (200, bad), (200, nan)):
         with pytest.raises(np.linalg.LinAlgError, match="not positive definite"):
-            potentials.solve_spd(bad[:n], b[:n])
+            potentials.solve_spd(m[:n], b[:n])
+
+
+def test_drawn_paths_of_a_wrapping_model_carry_the_tangent_points():
+    """LaiUhlrich2022 wraps: the drawn path adds points, and every added point lies on the surface
+    of one of that muscle's wrap cylinders (distance to its axis = its radius). An unwrapped
+    model draws exactly its path points."""
+    from explorer.kinematics import xyz_body_fixed
+
+    lai = explorer.load_model("LaiUhlrich2022")
+    res = explorer.evaluate(lai, [[0.0, 100.0, -100.0, 0.0], [0.0, 40.0, -20.0, 5.0]])
+    added = 0
+    for i in range(2):
+        for name in res.muscles:
+            drawn, via = res.drawn_path(i, name), res.muscle_path(i, name)
+            wraps = [lai.wrap_object(w.wrap_object) for w in lai.muscle(name).wraps]
+            for p in drawn:
+                if np.linalg.norm(via - p, axis=1).min() < 1e-12:
+                    continue
+                distances = []
+                for w in wraps:
+                    x = res.body_transforms[i, res.bodies.index(w.body)]
+                    r = x[:3, :3] @ xyz_body_fixed(w.rotation)
+                    d = p - (x[:3, :3] @ w.translation + x[:3, 3])
+                    distances.append(abs(np.linalg.norm(d - (d @ r[:, 2]) * r[:, 2]) - w.radius))
+                assert distances and min(distances) < 1e-9, (name, p)
+                added += 1
+    assert added >= 20
+    g = explorer.evaluate(explorer.load_model("gait2354"), [[0.0, 100.0, -100.0, 0.0]])
+    points, start = g.drawn_paths
+    assert np.array_equal(points, g.path_points) and np.array_equal(start, g.path_start)
