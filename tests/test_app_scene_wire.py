@@ -94,3 +94,4 @@ def test_a_removed_node_is_refused_as_viser_refuses_it(server):
     h.remove()
     with pytest.raises(RuntimeError):
         send(h, "position", (1.0, 2.0, 3.0))
+

@@ -8,7 +8,7 @@ import numpy as np
 from explorer import capacity
 from explorer.groups import combine, groups_for
 
-from .. import livebars
+from .. import gui_images, livebars
 from ..jobs import Latest
 from ..view_geometry import PLANE_Z
 
@@ -81,5 +81,5 @@ class CapacityPanel:
             self._bars_key = key
             labels, c = combine(res.muscles, cap, s.sum_groups, "sum")
             trunk = np.zeros(len(labels), bool) if s.sum_groups else res.trunk
-            self.bars.image = livebars.bar_image(labels, c[1], c[0], trunk,
-                                                 unit="capacity, m s\u207b\u00b2 at full activation", scale=1.0)
+            gui_images.show(self.bars, livebars.bar_image(labels, c[1], c[0], trunk,
+                                                          unit="capacity, m s\u207b\u00b2 at full activation", scale=1.0))

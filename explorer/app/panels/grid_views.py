@@ -7,7 +7,7 @@ import numpy as np
 
 from explorer.quantities import QUANTITIES
 
-from .. import figures, livebars
+from .. import figures, gui_images, livebars
 from ..grid_figures import AXES, figure, grid_for
 from ..jobs import Latest
 
@@ -70,16 +70,16 @@ class GridViewsPanel:
         common = (id(grid), view.quantity.key, view.selected, pres)
         # re-rendered only when its data changes; the marker is drawn on the cached raster
         fixed = tuple(grid.nearest_index(a, post[a]) for a in AXES if a not in (xa, ya))
-        self.heat_img.image = self._raster("heat", common + (xa, ya, fixed), view, grid, (xa, ya), pres) \
-            .with_marker([(post[xa], post[ya])])
+        heat = self._raster("heat", common + (xa, ya, fixed), view, grid, (xa, ya), pres)
+        gui_images.show(self.heat_img, heat.with_marker([(post[xa], post[ya])]))
         key3 = common + (grid.nearest_index("pelvic_tilt", post["pelvic_tilt"]),)
-        self.fig3_img.image = self._raster("fig3", key3, view, grid, (xa, ya), pres) \
-            .with_marker([(res.foot_position[0], res.opensim_angles[0, 3])])
+        fig3 = self._raster("fig3", key3, view, grid, (xa, ya), pres)
+        gui_images.show(self.fig3_img, fig3.with_marker([(res.foot_position[0], res.opensim_angles[0, 3])]))
         bkey = (id(res), pres)
         if bkey != self._bar_key:
             self._bar_key = bkey
-            self.bar_img.image = livebars.bar_image(res.muscles, res.support[0], res.progression[0], res.trunk,
-                                                    QUANTITIES["Support potential"].unit, presentation=pres)
+            gui_images.show(self.bar_img, livebars.bar_image(res.muscles, res.support[0], res.progression[0], res.trunk,
+                                                             QUANTITIES["Support potential"].unit, presentation=pres))
             self.table.content = value_table(res)
 
     def _raster(self, which, key, view, grid, axes, pres):

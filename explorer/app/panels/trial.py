@@ -15,6 +15,7 @@ import numpy as np
 from explorer import figure4 as fig4
 from explorer import trial as trials, uploads
 
+from .. import gui_images
 from ..jobs import upload_job
 from ..trial_view import CURVE_CHOICES, curve_members, figure4, frame_phase, repetitions_note, spread_image
 
@@ -208,7 +209,7 @@ class TrialPanel:
         if t is None or r is None:
             return
         f = int(np.clip(self.state.frame, 0, len(t.time) - 1))
-        self.fig4.image = r.at(float(t.time[f]))
+        gui_images.show(self.fig4, r.at(float(t.time[f])))
         mark = frame_phase(self.reps, f) if self.reps is not None and len(self.reps.time) == len(t.time) else ""
         if t.marked is not None:
             mark += f" \u00b7 **{t.marked_label}**" if t.marked[f] else f" \u00b7 not {t.marked_label}"
