@@ -115,3 +115,12 @@ def test_cancelled_while_waiting():
             pass
     assert time.monotonic() - t < 2
     h.release()
+
+
+def test_the_share_falls_as_the_class_grows():
+    b = Budget(share=0.25)
+    assert b.share_for(0) == b.share_for(1) == 1.0  # one tab, or none: not paced
+    assert b.share_for(2) == b.share_for(5) == 0.25
+    assert b.share_for(10) == pytest.approx(0.125)
+    assert b.share_for(30) == pytest.approx(0.08)  # never below MIN_SHARE
+    assert [b.share_for(n) for n in range(2, 40)] == sorted((b.share_for(n) for n in range(2, 40)), reverse=True)

@@ -4,8 +4,9 @@ when a classroom drags sliders at once.
 Redraws pass a FIFO gate one at a time. While more than one tab's posture is changing (tabs report each
 posture update with `moving(tab)`), a redraw that took d seconds closes the gate for another
 d (1 - share) / share seconds: the redraws of all tabs together then take at most `share` of the time,
-and each tab's figures catch up at a rate that falls as the class grows. With one tab moving, or none,
-redraws run back to back. A redraw is always of the newest state (callers take their arguments after
+and each tab's figures catch up at a rate that falls as the class grows. Beyond FULL_SHARE_MOVERS moving
+tabs the share itself falls (30 tabs: 8 %): the posture text and scene of every tab come first. With one
+tab moving, or none, redraws run back to back. A redraw is always of the newest state (callers take their arguments after
 passing the gate), so nothing is drawn twice.
 """
 
@@ -16,7 +17,9 @@ import time
 from collections import deque
 from contextlib import contextmanager
 
-SHARE = 0.25  # of the time, for redraws, while several tabs move
+SHARE = 0.25  # of the time, for redraws, while several tabs move ...
+FULL_SHARE_MOVERS = 5  # ... up to this many; beyond, the share falls in proportion (a class: every posture
+MIN_SHARE = 0.08  # update costs the one Python process more than any figure), to no less than this
 MOVING_S = 0.6  # a tab counts as moving this long after its last posture update
 
 
@@ -39,6 +42,12 @@ class Budget:
 
     def forget(self, tab) -> None:
         self._moving.pop(tab, None)
+
+    def share_for(self, movers: int) -> float:
+        """The share of the time redraws get while `movers` tabs move (1: not paced)."""
+        if movers <= 1:
+            return 1.0
+        return max(min(MIN_SHARE, self.share), self.share * min(1.0, FULL_SHARE_MOVERS / movers))
 
     def movers(self) -> int:
         now = self.clock()
@@ -77,7 +86,8 @@ class Budget:
             yield
         finally:
             d = self.clock() - t0
-            pause = d * (1 - self.share) / self.share if self.movers() > 1 else 0.0
+            share = self.share_for(self.movers())
+            pause = d * (1 - share) / share
             with self._cv:
                 self._busy = False
                 self._open_at = self.clock() + pause
