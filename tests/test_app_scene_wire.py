@@ -44,6 +44,7 @@ CASES = [
     ("lines", "colors", np.arange(18, dtype=np.uint8).reshape(3, 2, 3) * 10),
     ("mesh", "vertices", np.arange(12, dtype=np.float32).reshape(4, 3) / 7),
     ("label", "position", (0.5, 0.25, 0.0)),
+    ("batched", "batched_positions", np.arange(9, dtype=np.float64).reshape(3, 3) / 10),
 ]
 
 
@@ -54,6 +55,10 @@ def _make(scene, kind, name):
         return scene.add_line_segments(name, np.zeros((3, 2, 3)), np.zeros((3, 2, 3), np.uint8))
     if kind == "mesh":
         return scene.add_mesh_simple(name, np.zeros((4, 3), np.float32), np.array([[0, 1, 2], [0, 2, 3]], np.uint32))
+    if kind == "batched":
+        return scene.add_batched_meshes_simple(name, np.zeros((4, 3), np.float32), np.array([[0, 1, 2], [0, 2, 3]],
+                                               np.uint32), batched_wxyzs=np.tile([1.0, 0, 0, 0], (3, 1)),
+                                               batched_positions=np.zeros((3, 3)))
     return scene.add_label(name, "x", position=(0, 0, 0))
 
 
