@@ -190,46 +190,47 @@ def joint_table(sk: Skeleton) -> JointTable:
 
 @jit
 def _chain(q, twist, parent, parent_r, parent_p, child_r, child_p, axis_start, rotation, column, function, axis,
-           kind, scale, params, start, count, knots, coef, x, w, v):
+           kind, start, count, knots, coef, x, w, v):
     """Fill x (N, B, 4, 4), w and v (N, K, 3) for postures q (N, C); twist (C,): each coordinate's
     twist column, -1 for none. The per-posture recursion of forward_kinematics' docstring."""
-    rf = np.empty((3, 3))
-    pf = np.empty(3)
-    g = np.empty(3)
-    rk = np.empty((3, 3))
+    r = np.empty((3, 3))  # R_F, then R_F R_1 R_2 ...
     for n in range(q.shape[0]):
         for i in range(parent.shape[0]):
             b = parent[i]
-            for r in range(3):  # the joint's parent frame F in ground
-                for c in range(3):
-                    if b < 0:
-                        rf[r, c] = parent_r[i, r, c]
-                    else:
-                        rf[r, c] = (x[n, b, r, 0] * parent_r[i, 0, c] + x[n, b, r, 1] * parent_r[i, 1, c]
-                                    + x[n, b, r, 2] * parent_r[i, 2, c])
-                if b < 0:
-                    pf[r] = parent_p[i, r]
-                else:
-                    pf[r] = (x[n, b, r, 0] * parent_p[i, 0] + x[n, b, r, 1] * parent_p[i, 1]
-                             + x[n, b, r, 2] * parent_p[i, 2] + x[n, b, r, 3])
-            p0, p1, p2 = pf[0], pf[1], pf[2]
+            if b < 0:  # the joint's parent frame F in ground
+                r[:, :] = parent_r[i]
+                p0, p1, p2 = parent_p[i, 0], parent_p[i, 1], parent_p[i, 2]
+            else:
+                xb = x[n, b]
+                for j in range(3):
+                    r[j, 0] = xb[j, 0] * parent_r[i, 0, 0] + xb[j, 1] * parent_r[i, 1, 0] + xb[j, 2] * parent_r[i, 2, 0]
+                    r[j, 1] = xb[j, 0] * parent_r[i, 0, 1] + xb[j, 1] * parent_r[i, 1, 1] + xb[j, 2] * parent_r[i, 2, 1]
+                    r[j, 2] = xb[j, 0] * parent_r[i, 0, 2] + xb[j, 1] * parent_r[i, 1, 2] + xb[j, 2] * parent_r[i, 2, 2]
+                p0 = xb[0, 0] * parent_p[i, 0] + xb[0, 1] * parent_p[i, 1] + xb[0, 2] * parent_p[i, 2] + xb[0, 3]
+                p1 = xb[1, 0] * parent_p[i, 0] + xb[1, 1] * parent_p[i, 1] + xb[1, 2] * parent_p[i, 2] + xb[1, 3]
+                p2 = xb[2, 0] * parent_p[i, 0] + xb[2, 1] * parent_p[i, 1] + xb[2, 2] * parent_p[i, 2] + xb[2, 3]
             for a in range(axis_start[i], axis_start[i + 1]):
                 col = column[a]
-                value, slope = function_value(kind, scale, params, start, count, knots, coef, function[a],
+                value, slope = function_value(kind, start, count, knots, coef, function[a],
                                               q[n, col] if col >= 0 else 0.0)
                 k = twist[col] if col >= 0 else -1
-                for r in range(3):  # the axis in ground: R_F axis, then R_F R_1 .. axis for rotations
-                    g[r] = rf[r, 0] * axis[a, 0] + rf[r, 1] * axis[a, 1] + rf[r, 2] * axis[a, 2]
+                ax, ay, az = axis[a, 0], axis[a, 1], axis[a, 2]
                 if not rotation[a]:  # p_FM = sum_i f_i axis_i, in F: the M origin
-                    p0 += value * g[0]
-                    p1 += value * g[1]
-                    p2 += value * g[2]
+                    g0 = r[0, 0] * ax + r[0, 1] * ay + r[0, 2] * az
+                    g1 = r[1, 0] * ax + r[1, 1] * ay + r[1, 2] * az
+                    g2 = r[2, 0] * ax + r[2, 1] * ay + r[2, 2] * az
+                    p0 += value * g0
+                    p1 += value * g1
+                    p2 += value * g2
                     if k >= 0:
-                        for r in range(3):
-                            v[n, k, r] += slope * g[r]
+                        v[n, k, 0] += slope * g0
+                        v[n, k, 1] += slope * g1
+                        v[n, k, 2] += slope * g2
                     continue
-                if k >= 0:  # w = f' (axis in ground); the axis passes through the M origin p
-                    w0, w1, w2 = slope * g[0], slope * g[1], slope * g[2]
+                if k >= 0:  # w = f' R axis; the axis passes through the M origin p: v += p x w
+                    w0 = slope * (r[0, 0] * ax + r[0, 1] * ay + r[0, 2] * az)
+                    w1 = slope * (r[1, 0] * ax + r[1, 1] * ay + r[1, 2] * az)
+                    w2 = slope * (r[2, 0] * ax + r[2, 1] * ay + r[2, 2] * az)
                     w[n, k, 0] += w0
                     w[n, k, 1] += w1
                     w[n, k, 2] += w2
@@ -239,23 +240,21 @@ def _chain(q, twist, parent, parent_r, parent_p, child_r, child_p, axis_start, r
                 if value == 0.0:
                     continue  # identity
                 s, c1 = np.sin(value), 1.0 - np.cos(value)
-                ax, ay, az = axis[a, 0], axis[a, 1], axis[a, 2]
-                # R <- R (I + s K + (1 - c) K^2), K = skew(axis) (Rodrigues)
-                for r in range(3):
-                    u0, u1, u2 = rf[r, 0], rf[r, 1], rf[r, 2]
+                for j in range(3):  # R <- R (I + s K + (1 - c) K^2), K = skew(axis) (Rodrigues), row by row
+                    u0, u1, u2 = r[j, 0], r[j, 1], r[j, 2]
                     k0, k1, k2 = u1 * az - u2 * ay, u2 * ax - u0 * az, u0 * ay - u1 * ax  # row of R K
-                    rk[r, 0] = u0 + s * k0 + c1 * (k1 * az - k2 * ay)
-                    rk[r, 1] = u1 + s * k1 + c1 * (k2 * ax - k0 * az)
-                    rk[r, 2] = u2 + s * k2 + c1 * (k0 * ay - k1 * ax)
-                rf[:, :] = rk
-            for r in range(3):  # the body: R_FM times the inverse child offset
+                    r[j, 0] = u0 + s * k0 + c1 * (k1 * az - k2 * ay)
+                    r[j, 1] = u1 + s * k1 + c1 * (k2 * ax - k0 * az)
+                    r[j, 2] = u2 + s * k2 + c1 * (k0 * ay - k1 * ax)
+            xi = x[n, i]
+            for j in range(3):  # the body: R_FM times the inverse child offset, at the M origin
                 for c in range(3):
-                    x[n, i, r, c] = rf[r, 0] * child_r[i, 0, c] + rf[r, 1] * child_r[i, 1, c] + rf[r, 2] * child_r[i, 2, c]
-                x[n, i, r, 3] = rf[r, 0] * child_p[i, 0] + rf[r, 1] * child_p[i, 1] + rf[r, 2] * child_p[i, 2]
-            x[n, i, 0, 3] += p0
-            x[n, i, 1, 3] += p1
-            x[n, i, 2, 3] += p2
-            x[n, i, 3, 3] = 1.0
+                    xi[j, c] = r[j, 0] * child_r[i, 0, c] + r[j, 1] * child_r[i, 1, c] + r[j, 2] * child_r[i, 2, c]
+                xi[j, 3] = r[j, 0] * child_p[i, 0] + r[j, 1] * child_p[i, 1] + r[j, 2] * child_p[i, 2]
+            xi[0, 3] += p0
+            xi[1, 3] += p1
+            xi[2, 3] += p2
+            xi[3, 3] = 1.0
 
 
 def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:

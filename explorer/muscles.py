@@ -120,7 +120,7 @@ CONDITIONAL_TOLERANCE = 1e-5
 
 @jit
 def _path_points(q, x, moving, moving_range, conditional, conditional_range, start, body, local,
-                 kind, scale, params, fstart, count, knots, coef, points, active, source, dpoints):
+                 kind, fstart, count, knots, coef, points, active, source, dpoints):
     """For postures q (N, C) and body poses x (N, B, 4, 4), fill per path point: its place in
     ground (N, P, 3), whether it is active (N, P), the active point standing in for it (N, P:
     itself when active, else the nearest active point before it in its muscle, else the one
@@ -139,10 +139,10 @@ def _path_points(q, x, moving, moving_range, conditional, conditional_range, sta
         for e in range(moving.shape[0]):
             slot, a, c, d = moving[e, 0], moving[e, 1], moving[e, 2], moving[e, 3]
             qc = q[n, c]
-            value, slope = function_value(kind, scale, params, fstart, count, knots, coef, e, qc)
+            value, slope = function_value(kind, fstart, count, knots, coef, e, qc)
             inside = min(max(qc, moving_range[e, 0]), moving_range[e, 1])
             if inside != qc:
-                value = function_value(kind, scale, params, fstart, count, knots, coef, e, inside)[0]
+                value = function_value(kind, fstart, count, knots, coef, e, inside)[0]
             loc[slot, a] = value
             if d >= 0:
                 dloc[slot, d, a] = slope
