@@ -178,7 +178,7 @@ def evaluate(model: Model, postures, pivot: str = "B", bilateral: bool = False, 
     r = potentials.generalized_forces(arms, opts.contact, mapping.signs, ankle_rates)
     # Place the model as OpenSim would with pelvis_tx/ty moved so that the pivot sits at the origin.
     shift3 = np.concatenate([pm.shift, np.zeros((n, 1))], axis=1)
-    transforms = poses.transforms.copy()
+    transforms = poses.transforms  # this call's own array, no longer needed unshifted: shifted in place
     transforms[..., :3, 3] += shift3[:, None]
     for c, k in (("pelvis_tx", 0), ("pelvis_ty", 1)):
         if c in sk.coordinate_names:

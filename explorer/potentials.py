@@ -64,26 +64,30 @@ def solve_spd(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 def _eliminate(a, b, x):
     """Fill x (N, n, m) with a^-1 b; False where a pivot is not positive (or NaN)."""
     n, m = a.shape[1], b.shape[2]
-    aug = np.empty((n, n + m))
+    lu = np.empty((n, n))
     for p in range(a.shape[0]):
-        aug[:, :n] = a[p]
-        aug[:, n:] = b[p]
+        lu[:, :] = a[p]
+        xp = x[p]
+        xp[:, :] = b[p]
         for k in range(n):
-            pivot = aug[k, k]
+            pivot = lu[k, k]
             if not pivot > 0.0:
                 return False
-            for j in range(n + m):
-                aug[k, j] /= pivot
+            for j in range(k, n):
+                lu[k, j] /= pivot
+            for j in range(m):
+                xp[k, j] /= pivot
             for i in range(k + 1, n):
-                f = aug[i, k]
-                for j in range(n + m):
-                    aug[i, j] -= f * aug[k, j]
+                f = lu[i, k]
+                for j in range(k, n):
+                    lu[i, j] -= f * lu[k, j]
+                for j in range(m):
+                    xp[i, j] -= f * xp[k, j]
         for k in range(n - 1, 0, -1):  # back substitution
             for i in range(k):
-                f = aug[i, k]
-                for j in range(n + m):
-                    aug[i, j] -= f * aug[k, j]
-        x[p] = aug[:, n:]
+                f = lu[i, k]
+                for j in range(m):
+                    xp[i, j] -= f * xp[k, j]
     return True
 
 
