@@ -47,6 +47,9 @@ class FakeScene:
     def add_icosphere(self, name, **k):
         return self._add("sphere", name)
 
+    def add_batched_meshes_simple(self, name, vertices, faces, batched_wxyzs, batched_positions, **k):
+        return self._add("batched", name, batched_positions=np.asarray(batched_positions), **k)
+
     def add_label(self, name, text, position, visible=True):
         return self._add("label", name, text=text, position=position, visible=visible)
 
@@ -174,3 +177,16 @@ def test_bones_are_see_through_unless_made_opaque(gait2354):
     assert all(n.opacity is None for n in bones)
     sc.set_bones_opaque(False)
     assert all(n.opacity == BONE_OPACITY for n in bones)
+
+
+def test_muscle_segments_of_every_muscle_at_once_and_none_across_muscles():
+    """Every muscle at once (no loop): consecutive drawn points of one muscle make its segments, never a
+    segment from one muscle's last point to the next one's first; a muscle of one point draws nothing."""
+    from types import SimpleNamespace
+
+    pts = np.arange(24, dtype=float).reshape(1, 8, 3)
+    res = SimpleNamespace(drawn_paths=(pts, np.array([0, 4, 6, 7])), muscles=["a", "b", "c", "d"])
+    segs, owner = sagittal_muscles(res)
+    p = pts[0].astype(np.float32)
+    assert np.array_equal(owner, [0, 0, 0, 1])  # a: 0-1, 1-2, 2-3; b: 4-5; c (6) and d (7): one point each
+    assert np.array_equal(segs, np.stack([p[[0, 1, 2, 4]], p[[1, 2, 3, 5]]], axis=1))

@@ -8,10 +8,14 @@ import ctypes
 import ctypes.util
 import gc
 import logging
+import threading
+import time
 
 log = logging.getLogger("explorer.app")
-M_ARENA_MAX = -8  # glibc mallopt parameter
-ARENAS = 2
+M_ARENA_MAX = -8  # glibc mallopt parameters
+M_MMAP_THRESHOLD = -3
+ARENAS = 1
+MMAP_THRESHOLD = 64 * 1024  # bytes: larger blocks (images, scene buffers) are mapped, and unmapped when freed
 
 
 def _libc():
@@ -26,8 +30,12 @@ def _libc():
 _LIBC = _libc()
 
 
-def limit_arenas(n: int = ARENAS) -> bool:
-    return bool(_LIBC is not None and _LIBC.mallopt(M_ARENA_MAX, n))
+def limit_arenas(n: int = ARENAS, mmap_threshold: int = MMAP_THRESHOLD) -> bool:
+    """At most n arenas; blocks over `mmap_threshold` bytes always mapped (glibc otherwise raises the
+    threshold after each large free, and large blocks then fragment the heap for good)."""
+    if _LIBC is None:
+        return False
+    return bool(_LIBC.mallopt(M_ARENA_MAX, n)) and bool(_LIBC.mallopt(M_MMAP_THRESHOLD, mmap_threshold))
 
 
 def give_back() -> None:
@@ -35,6 +43,34 @@ def give_back() -> None:
     gc.collect()
     if _LIBC is not None:
         _LIBC.malloc_trim(0)
+
+
+GIVE_BACK_AFTER_S = (1.0, 3.0, 10.0)
+
+
+class Later:
+    """give_back() after each of `delays` seconds (a daemon thread), until cancelled."""
+
+    def __init__(self, delays=()):
+        self._cancel = threading.Event()
+        self.thread = None
+        if delays:
+            self.thread = threading.Thread(target=self._run, args=(tuple(delays),), daemon=True, name="give-back")
+            self.thread.start()
+
+    def _run(self, delays):
+        t0 = time.monotonic()
+        for d in delays:
+            if self._cancel.wait(max(0.0, t0 + d - time.monotonic())):
+                return
+            give_back()
+
+    def cancel(self) -> None:
+        self._cancel.set()
+
+
+def give_back_later(delays=GIVE_BACK_AFTER_S) -> Later:
+    return Later(delays)
 
 
 def rss_mb() -> float | None:

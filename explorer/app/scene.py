@@ -14,9 +14,10 @@ import numpy as np
 import viser
 import viser.transforms as tf
 
-from .colors import to_rgb
+from .colors import srgb_to_linear, to_rgb
+from .scene_wire import send
 from .joint_arcs import SEGMENTS as _ARC_SEGMENTS
-from .view_geometry import CAMERA_FOV, PLANE_Z, framing, nearest_segment, ribbons, sagittal_muscles
+from .view_geometry import CAMERA_FOV, PLANE_Z, framing, nearest_segment, ribbons, sagittal_muscles, unit_sphere
 
 PICK_WIDTH = 0.03  # m: the invisible clickable band along each muscle line
 PICK_TOLERANCE = 0.03  # m: a click farther than this from every muscle line selects nothing
@@ -32,6 +33,10 @@ POLY_COLOR = (0, 110, 110)
 HIDDEN_COLOR = (150, 150, 150)
 ARC_COLOR = (200, 90, 0)
 ARC_SEGMENTS = _ARC_SEGMENTS + 2  # the arc and its arrowhead
+MARKER_RADII = np.array([0.022] * 4 + [0.018] * 4 + [0.032], np.float32)  # m: joints, segment COMs, body COM
+# viser's per-instance colours reach the shader as linear values (a node's own colour is converted from sRGB
+# first): given linearised, the markers look exactly as the spheres of one colour each did
+MARKER_COLORS = srgb_to_linear([JOINT_COLOR] * 4 + [COM_COLOR] * 4 + [BODY_COM_COLOR])
 WIDTHS = {"links": 0.015, "muscles": 0.012, "muscle_edges": 0.017, "highlight_edge": 0.032, "highlight": 0.02,
           "floor": 0.012}
 
@@ -47,10 +52,11 @@ class Scene:
         z = np.zeros((1, 2, 3), np.float32)
         self.floor = self._lines("/floor", np.array([[[-1.2, 0, PLANE_Z], [0.6, 0, PLANE_Z]]]), (90, 90, 90), "floor")
         self.links = self._lines("/model/links", np.repeat(z, 4, 0), LINK_COLOR, "links")
-        self.joints = [s.add_icosphere(f"/model/joint{j}", radius=0.022, color=JOINT_COLOR, subdivisions=2)
-                       for j in range(4)]
-        self.coms = [s.add_icosphere(f"/model/com{j}", radius=0.018, color=COM_COLOR, subdivisions=2) for j in range(4)]
-        self.body_com = s.add_icosphere("/model/body_com", radius=0.032, color=BODY_COM_COLOR, subdivisions=3)
+        # pivot, A, K, H; the four segment COMs; the whole-body COM: one node, one message per posture
+        v, f = unit_sphere()
+        self.markers = s.add_batched_meshes_simple(
+            "/model/markers", v, f, batched_wxyzs=np.tile([1.0, 0.0, 0.0, 0.0], (9, 1)),
+            batched_positions=np.zeros((9, 3)), batched_scales=MARKER_RADII, batched_colors=MARKER_COLORS, lod="off")
         # Each muscle over a slightly thicker dark edge set just behind it (away from the +Z camera), so
         # near-zero (white) muscles stay visible on the white background.
         self.muscles = self.muscle_edges = self.pick = None
@@ -83,7 +89,7 @@ class Scene:
         if old is not None and _same(old, value):
             return
         self._sent[key] = value.copy() if isinstance(value, np.ndarray) else value
-        setattr(handle, prop, value)
+        send(handle, prop, value)
 
     def _make_muscles(self, segments: int):
         """The muscle lines, one buffer of `segments` segments for the model (its length never changes),
@@ -187,8 +193,9 @@ class Scene:
             cam.look_at = look
 
     # ------------------------------------------------------------ one posture
-    def show(self, view, arrow_on: bool = True):
-        """Place everything at posture 0 of the view's result; colour muscles by its values."""
+    def show(self, view, arrow_on: bool = True, pick: bool = True):
+        """Place everything at posture 0 of the view's result; colour muscles by its values. `pick`: move the
+        invisible click band too (else `update_pick` later: clicks find the muscle from the lines drawn)."""
         res, selected, limit = view.result, view.selected, view.limit
         pm = res.planar
         with self.client.atomic():
@@ -202,14 +209,13 @@ class Scene:
             chain = np.concatenate([pm.joints[0], pm.link_com[0, 3:4]])  # pivot, A, K, H, HAT COM
             p3 = np.concatenate([chain, np.full((5, 1), PLANE_Z)], axis=1)
             self._set(self.links, "points", np.stack([p3[:-1], p3[1:]], axis=1).astype(np.float32))
-            for k in range(4):
-                self._set(self.joints[k], "position", p3[k])
-                self._set(self.coms[k], "position", np.array([*pm.link_com[0, k], PLANE_Z + 0.01]))
             com = np.array([*res.com[0], PLANE_Z + 0.02])
-            self._set(self.body_com, "position", com)
+            coms = np.concatenate([pm.link_com[0, :4], np.full((4, 1), PLANE_Z + 0.01)], axis=1)
+            self._set(self.markers, "batched_positions", np.concatenate([p3[:4], coms, com[None]]).astype(np.float32))
             segs, owner = sagittal_muscles(res)
             self._drawn = (segs, owner, list(res.muscles))
-            self._set(self.pick, "vertices", ribbons(segs + np.array([0, 0, 0.003], np.float32), PICK_WIDTH)[0])
+            if pick:
+                self.update_pick()
             rgb = to_rgb(view.values, limit)[owner]
             if getattr(view, "hidden", False):  # predict, then reveal: no colour gives the answer away
                 rgb = np.full_like(rgb, HIDDEN_COLOR)
@@ -218,6 +224,12 @@ class Scene:
             self._set(self.muscles, "colors", np.stack([rgb, rgb], axis=1))
             self._show_selected(res, segs, owner, rgb, selected)
             self._show_arrow(res, com, selected, limit, arrow_on and not getattr(view, "hidden", False))
+
+    def update_pick(self):
+        """The invisible click band over the muscle lines last shown."""
+        drawn = self._drawn
+        if drawn is not None:
+            self._set(self.pick, "vertices", ribbons(drawn[0] + np.array([0, 0, 0.003], np.float32), PICK_WIDTH)[0])
 
     def _show_selected(self, res, segs, owner, rgb, selected):
         if selected not in res.muscles:
@@ -289,3 +301,4 @@ def _same(a, b) -> bool:
         # (max |a - b|: a tenth of np.allclose's cost, and this runs ~30 times per posture update)
         return a.shape == b.shape and (a.size == 0 or float(np.abs(a - b).max()) <= 1e-9)
     return a == b
+

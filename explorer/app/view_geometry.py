@@ -105,18 +105,14 @@ def sagittal_muscles(res, i=0):
     """(S, 2, 3) segments of every muscle path at posture i as drawn (`Result.drawn_paths`: with a
     wrapping model's tangent points) with a fixed count per model: an inactive (conditional) path
     point or an unused wrap slot sits on a neighbour, so its segments have zero length instead of
-    disappearing (the line buffer keeps its length); and (S,) the muscle index of each segment."""
+    disappearing (the line buffer keeps its length); and (S,) the muscle index of each segment.
+    Every muscle at once (no loop over muscles: this runs on every posture update of every tab)."""
     points, start = res.drawn_paths
     pts = points[i].astype(np.float32)
-    ends = list(start[1:]) + [pts.shape[0]]
-    segs, owner = [], []
-    for m in range(len(res.muscles)):
-        p = pts[start[m]:ends[m]]
-        if len(p) < 2:
-            continue
-        segs.append(np.stack([p[:-1], p[1:]], axis=1))
-        owner.append(np.full(len(p) - 1, m))
-    return np.concatenate(segs), np.concatenate(owner)
+    start = np.asarray(start, int)
+    muscle = np.repeat(np.arange(len(start)), np.diff(np.append(start, pts.shape[0])))  # of each point
+    seg = np.flatnonzero(muscle[:-1] == muscle[1:])  # segment (j, j + 1) inside one muscle
+    return np.stack([pts[seg], pts[seg + 1]], axis=1), muscle[seg]
 
 
 def ribbons(segs, width):
@@ -151,3 +147,11 @@ def nearest_segment(segs, origin, direction):
     dist = np.where(t > 0, np.linalg.norm(a + u[:, None] * ab - q, axis=1), np.inf)
     k = int(np.argmin(dist))
     return None if not np.isfinite(dist[k]) else (k, float(dist[k]))
+
+
+def unit_sphere():
+    """A unit icosphere (three subdivisions, as the body COM was drawn): (V, 3) float32, (F, 3) uint32."""
+    import trimesh
+
+    m = trimesh.creation.icosphere(subdivisions=3, radius=1.0)
+    return np.asarray(m.vertices, np.float32), np.asarray(m.faces, np.uint32)

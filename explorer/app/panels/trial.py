@@ -15,6 +15,7 @@ import numpy as np
 from explorer import figure4 as fig4
 from explorer import trial as trials, uploads
 
+from .. import gui_images
 from ..jobs import upload_job
 from ..trial_view import CURVE_CHOICES, curve_members, figure4, frame_phase, repetitions_note, spread_image
 
@@ -164,13 +165,19 @@ class TrialPanel:
         key = (self.raster_key, self.window.value, id(ores))
         if key == self.spread_key:
             return
-        main = fig4.figure4(res, reps, window=self.window.value)
-        other, note = {}, ""
+        window, other_trial = self.window.value, self.other
+        note = ""
         if ores is not None:
-            oreps = trials.repetitions(self.other, ores)
-            other = {self.other.name: fig4.figure4(ores, oreps, window=self.window.value)}
-            note = f" Dashed: **{self.other.name}**, {oreps.count} repetitions."
-        self.spread.image = spread_image(main, other, t.name, f"{t.name}: {self.window.value}")
+            oreps = trials.repetitions(other_trial, ores)
+            note = f" Dashed: **{other_trial.name}**, {oreps.count} repetitions."
+
+        def make():  # the same trial, window and overlay look the same in every tab: drawn once for all
+            main = fig4.figure4(res, reps, window=window)
+            other = {} if ores is None else {other_trial.name: fig4.figure4(ores, oreps, window=window)}
+            return spread_image(main, other, t.name, f"{t.name}: {window}")
+
+        self.spread.image = s.cache.shared(("spread", id(t), id(res), id(reps), window, id(ores)), make,
+                                           owner=(t, res, reps, ores))
         self.spread_key = key
         self.spread_note.content = (f"Figure 4, mean \u00b1 SD over **{reps.count} repetitions** of {t.name} "
                                     f"(0\u2013100 % of {self.window.value}).{note}" if reps.count else
@@ -202,7 +209,7 @@ class TrialPanel:
         if t is None or r is None:
             return
         f = int(np.clip(self.state.frame, 0, len(t.time) - 1))
-        self.fig4.image = r.at(float(t.time[f]))
+        gui_images.show(self.fig4, r.at(float(t.time[f])))
         mark = frame_phase(self.reps, f) if self.reps is not None and len(self.reps.time) == len(t.time) else ""
         if t.marked is not None:
             mark += f" \u00b7 **{t.marked_label}**" if t.marked[f] else f" \u00b7 not {t.marked_label}"
