@@ -73,7 +73,8 @@ class Scene:
         self.arc_labels = [s.add_label(f"/model/arc_{j}_label", "", position=(0, 0, 0), visible=False)
                            for j in ("ankle", "knee", "hip")]
         self.thick = 1.0
-        self._camera = None
+        self._camera = self._box = None
+        self._confirm = 0  # re-framings left until the browser reports the framed camera
         self._click_fn = None
         self._drawn = None  # (segments, owner, muscle names) of the last posture shown, for clicks
 
@@ -172,14 +173,29 @@ class Scene:
 
     # ------------------------------------------------------------ camera
     def frame(self, lo, hi):
-        """Point the camera so the box (lo, hi) fits the canvas left of the panel; remembered for Reset view."""
+        """Point the camera so the box (lo, hi) fits the canvas left of the panel; remembered for Reset view.
+        Until the browser reports that camera, each report it sends is answered with the framing again:
+        its canvas, once mounted, starts from viser's initial camera over anything sent before."""
+        if self._box is None:  # the first framing: listen to the browser's camera reports
+            self.client.camera.on_update(self._camera_reported)
+        self._box, self._confirm = (lo, hi), 10
+        self._aim()
+
+    def _aim(self):
         cam = self.client.camera
         try:
             aspect = cam.image_width / cam.image_height if cam.image_height > 0 else None
         except AssertionError:  # no camera message from the client yet
             aspect = None
-        self._camera = framing(lo, hi, aspect)
+        self._camera = framing(*self._box, aspect)
         self.reset_view()
+
+    def _camera_reported(self, cam):
+        if self._confirm > 0:  # not yet shown: aim again, with the canvas's aspect now known
+            shown = np.allclose(cam.position, self._camera[1], atol=1e-4) and np.allclose(cam.look_at, self._camera[0], atol=1e-4)
+            self._confirm = 0 if shown else self._confirm - 1  # shown: from now on the camera is the user's
+            if not shown:
+                self._aim()
 
     def reset_view(self):
         if self._camera is None:
