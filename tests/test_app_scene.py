@@ -133,7 +133,7 @@ def test_a_click_on_a_muscle_line_selects_that_muscle(gait2354):
     st.subscribe("view", lambda v: sc.show(v))
     st.set_posture([-20, 90, -110, -15])
     pick = client.scene.nodes["/muscles/pick"]
-    assert pick.opacity == 0.0 and pick.vertices.shape == (4 * len(client.scene.nodes["/muscles/all"].points), 3)
+    assert pick.opacity == 0.0 and pick.batched_positions.shape == (len(client.scene.nodes["/muscles/all"].points), 3)
     segs, owner = sagittal_muscles(st.view.result)
     u = np.linspace(0, 1, 21)[:, None, None]
     samples = (segs[None, :, 0] * (1 - u) + segs[None, :, 1] * u)  # (21, S, 3) points along every line
@@ -154,7 +154,7 @@ def test_a_click_on_a_muscle_line_selects_that_muscle(gait2354):
 
 
 def test_nearest_segment_meets_the_plane_and_measures_in_it():
-    from explorer.app.view_geometry import nearest_segment, ribbons
+    from explorer.app.view_geometry import band, band_instances, nearest_segment
 
     segs = np.array([[[0, 0, 0.2], [1, 0, 0.2]], [[0, 1, 0.2], [1, 1, 0.2]]], np.float32)
     assert np.allclose(nearest_segment(segs, (0.5, 0.9, 2.2), (0, 0, -1)), (1, 0.1))
@@ -162,9 +162,18 @@ def test_nearest_segment_meets_the_plane_and_measures_in_it():
     assert k == 0 and np.isclose(d, 0.3)
     assert nearest_segment(segs, (0.5, 0.5, 2.2), (0, 0, 1)) is None  # pointing away
     assert nearest_segment(segs, (0.5, 0.5, 2.2), (1, 0, 0)) is None  # parallel
-    v, f = ribbons(segs, 0.02)
-    assert v.shape == (8, 3) and f.shape == (4, 3) and np.allclose(v[:, 2], 0.2)
-    assert np.allclose(np.abs(v[:4, 1]), 0.01)  # a band 2 cm wide about the first segment
+    v, f = band(0.02)
+    assert v.shape == (4, 3) and f.shape == (2, 3) and np.allclose(np.abs(v[:, 1]), 0.01)  # 2 cm wide
+    oblique = np.array([[[0.1, 0.2, 0.3], [0.4, 0.6, 0.3]]], np.float32)
+    for s in (segs, oblique):  # each instance of the band lies on its segment: corners at +-1 cm across it
+        pos, wxyz, scale = band_instances(s)
+        for k in range(len(s)):
+            w, z = wxyz[k, 0], wxyz[k, 3]
+            rot = np.array([[w * w - z * z, -2 * w * z, 0], [2 * w * z, w * w - z * z, 0], [0, 0, 1]])
+            corners = (v * scale[k]) @ rot.T + pos[k]
+            assert np.allclose(corners[[0, 1]].mean(axis=0), s[k, 0], atol=1e-6)
+            assert np.allclose(corners[[2, 3]].mean(axis=0), s[k, 1], atol=1e-6)
+            assert np.isclose(np.linalg.norm(corners[1] - corners[0]), 0.02, atol=1e-6)
 
 
 def test_bones_are_see_through_unless_made_opaque(gait2354):

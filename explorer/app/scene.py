@@ -17,7 +17,8 @@ import viser.transforms as tf
 from .colors import srgb_to_linear, to_rgb
 from .scene_wire import send
 from .joint_arcs import SEGMENTS as _ARC_SEGMENTS
-from .view_geometry import CAMERA_FOV, PLANE_Z, framing, nearest_segment, ribbons, sagittal_muscles, unit_sphere
+from .camera import CameraFraming
+from .view_geometry import PLANE_Z, band, band_instances, nearest_segment, sagittal_muscles, unit_sphere
 
 PICK_WIDTH = 0.03  # m: the invisible clickable band along each muscle line
 PICK_TOLERANCE = 0.03  # m: a click farther than this from every muscle line selects nothing
@@ -73,8 +74,7 @@ class Scene:
         self.arc_labels = [s.add_label(f"/model/arc_{j}_label", "", position=(0, 0, 0), visible=False)
                            for j in ("ankle", "knee", "hip")]
         self.thick = 1.0
-        self._camera = self._box = None
-        self._confirm = 0  # re-framings left until the browser reports the framed camera
+        self.camera = CameraFraming(client)
         self._click_fn = None
         self._drawn = None  # (segments, owner, muscle names) of the last posture shown, for clicks
 
@@ -102,10 +102,12 @@ class Scene:
         z = np.zeros((n, 2, 3), np.float32)
         self.muscle_edges = self._lines("/muscles/edges", z, (70, 70, 70), "muscle_edges")
         self.muscles = self._lines("/muscles/all", z, np.full((n, 2, 3), 128, np.uint8), "muscles")
-        # viser lines take no clicks; meshes do: one fully transparent band per segment, just in front
-        v, f = ribbons(z, PICK_WIDTH)
-        self.pick = self.client.scene.add_mesh_simple("/muscles/pick", v, f, color=(255, 255, 255), opacity=0.0,
-                                                      side="double", cast_shadow=False, receive_shadow=False)
+        # viser lines take no clicks; meshes do: a fully transparent band on each segment, just in front, as
+        # instances of one batched mesh (a hover outlines the one segment under the pointer, not all muscles)
+        pos, wxyz, scale = band_instances(z)
+        self.pick = self.client.scene.add_batched_meshes_simple(
+            "/muscles/pick", *band(PICK_WIDTH), wxyz, pos, batched_scales=scale, opacity=0.0, side="double",
+            cast_shadow=False, receive_shadow=False, lod="off")
         live = (id(self.muscles), id(self.muscle_edges), id(self.pick))
         self._sent = {k: v for k, v in self._sent.items() if k[0] not in live}
         for kind in ("muscles", "muscle_edges"):
@@ -171,42 +173,17 @@ class Scene:
         for kind, w in WIDTHS.items():
             self._set(getattr(self, kind), "thickness", w * self.thick)
 
-    # ------------------------------------------------------------ camera
+    # ------------------------------------------------------------ camera (app/camera.py)
     def frame(self, lo, hi):
-        """Point the camera so the box (lo, hi) fits the canvas left of the panel; remembered for Reset view.
-        Until the browser reports that camera, each report it sends is answered with the framing again:
-        its canvas, once mounted, starts from viser's initial camera over anything sent before."""
-        if self._box is None:  # the first framing: listen to the browser's camera reports
-            self.client.camera.on_update(self._camera_reported)
-        self._box, self._confirm = (lo, hi), 10
-        self._aim()
-
-    def _aim(self):
-        cam = self.client.camera
-        try:
-            aspect = cam.image_width / cam.image_height if cam.image_height > 0 else None
-        except AssertionError:  # no camera message from the client yet
-            aspect = None
-        self._camera = framing(*self._box, aspect)
-        self.reset_view()
-
-    def _camera_reported(self, cam):
-        if self._confirm > 0:  # not yet shown: aim again, with the canvas's aspect now known
-            shown = np.allclose(cam.position, self._camera[1], atol=1e-4) and np.allclose(cam.look_at, self._camera[0], atol=1e-4)
-            self._confirm = 0 if shown else self._confirm - 1  # shown: from now on the camera is the user's
-            if not shown:
-                self._aim()
+        """Point the camera so the box (lo, hi) fits the canvas left of the panel; remembered for Reset view."""
+        self.camera.frame(lo, hi)
 
     def reset_view(self):
-        if self._camera is None:
-            return
-        look, pos = self._camera
-        cam = self.client.camera
-        with self.client.atomic():
-            cam.up_direction = (0.0, 1.0, 0.0)
-            cam.fov = CAMERA_FOV
-            cam.position = pos
-            cam.look_at = look
+        self.camera.reset_view()
+
+    @property
+    def _camera(self):
+        return self.camera.target
 
     # ------------------------------------------------------------ one posture
     def show(self, view, arrow_on: bool = True, pick: bool = True):
@@ -245,7 +222,9 @@ class Scene:
         """The invisible click band over the muscle lines last shown."""
         drawn = self._drawn
         if drawn is not None:
-            self._set(self.pick, "vertices", ribbons(drawn[0] + np.array([0, 0, 0.003], np.float32), PICK_WIDTH)[0])
+            for prop, value in zip(("batched_positions", "batched_wxyzs", "batched_scales"),
+                                   band_instances(drawn[0] + np.array([0, 0, 0.003], np.float32))):
+                self._set(self.pick, prop, value)
 
     def _show_selected(self, res, segs, owner, rgb, selected):
         if selected not in res.muscles:

@@ -15,7 +15,7 @@ import numpy as np
 from viser import _messages
 
 _POSE = {"position": (3, _messages.SetPositionMessage), "wxyz": (4, _messages.SetOrientationMessage)}
-_ARRAYS = frozenset({"points", "colors", "vertices", "batched_positions"})
+_ARRAYS = frozenset({"points", "colors", "vertices", "batched_positions", "batched_wxyzs", "batched_scales"})
 
 
 def send(handle, prop: str, value) -> None:

@@ -115,19 +115,25 @@ def sagittal_muscles(res, i=0):
     return np.stack([pts[seg], pts[seg + 1]], axis=1), muscle[seg]
 
 
-def ribbons(segs, width):
-    """A flat band `width` metres wide along each of (S, 2, 3) segments, in the segments' z plane:
-    (4S, 3) float32 vertices and (2S, 3) uint32 faces (a clickable stand-in for lines)."""
+def band(width):
+    """A flat band `width` metres wide along the unit x segment (z = 0): (4, 3) float32 vertices and
+    (2, 3) uint32 faces, the one shape every instance of the click band scales onto a segment."""
+    h = 0.5 * width
+    return (np.array([[0, -h, 0], [0, h, 0], [1, h, 0], [1, -h, 0]], np.float32),
+            np.array([[0, 1, 2], [0, 2, 3]], np.uint32))
+
+
+def band_instances(segs):
+    """For (S, 2, 3) segments in planes of constant z: each instance's position (its start), wxyz (a
+    turn about z onto its direction) and scale (its length along x), placing `band` on it."""
     segs = np.asarray(segs, np.float32)
     d = segs[:, 1, :2] - segs[:, 0, :2]
-    n = np.stack([-d[:, 1], d[:, 0]], axis=1)
-    n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-9)
-    off = np.zeros((len(segs), 3), np.float32)
-    off[:, :2] = 0.5 * width * n
-    v = np.stack([segs[:, 0] - off, segs[:, 0] + off, segs[:, 1] + off, segs[:, 1] - off], axis=1).reshape(-1, 3)
-    b = 4 * np.arange(len(segs), dtype=np.uint32)[:, None]
-    f = np.concatenate([b + np.array([0, 1, 2], np.uint32), b + np.array([0, 2, 3], np.uint32)], axis=1)
-    return v.astype(np.float32), f.reshape(-1, 3)
+    half = 0.5 * np.arctan2(d[:, 1], d[:, 0])
+    wxyz = np.zeros((len(segs), 4), np.float32)
+    wxyz[:, 0], wxyz[:, 3] = np.cos(half), np.sin(half)
+    scale = np.ones((len(segs), 3), np.float32)
+    scale[:, 0] = np.linalg.norm(d, axis=1)
+    return segs[:, 0].copy(), wxyz, scale
 
 
 def nearest_segment(segs, origin, direction):
