@@ -93,19 +93,6 @@ class _CubicPieces:
             slope = np.where(x < self.x[0], self.b[0], np.where(x > self.x[-1], self.b[-1], slope))
         return slope
 
-    def value_and_derivative(self, x):
-        """Both at once: one interval search (the hot path of moving path points)."""
-        x, i, dx = self._interval(x)
-        b, c, d = self.b[i], self.c[i], self.d[i]
-        value = self.y[i] + dx * (b + dx * (c + dx * d))
-        slope = b + dx * (2.0 * c + 3.0 * dx * d)
-        if self._outside(x).any():
-            lo, hi = x < self.x[0], x > self.x[-1]
-            value = np.where(lo, self.y[0] + (x - self.x[0]) * self.b[0],
-                             np.where(hi, self.y[-1] + (x - self.x[-1]) * self.b[-1], value))
-            slope = np.where(lo, self.b[0], np.where(hi, self.b[-1], slope))
-        return value, slope
-
     is_constant = False
 
 

@@ -257,13 +257,6 @@ def _chain(q, twist, parent, parent_r, parent_p, child_r, child_p, axis_start, r
             xi[3, 3] = 1.0
 
 
-def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """a x b over the last axis (np.cross's axis handling costs more than the product here)."""
-    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
-    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
-    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
-
-
 @dataclass(frozen=True)
 class Poses:
     transforms: np.ndarray  # (N, B, 4, 4) body to ground

@@ -55,12 +55,9 @@ def foot_landmarks(model: Model) -> FootLandmarks:
 @dataclass(frozen=True)
 class _MassProperties:
     body_mass: np.ndarray  # (B,)
-    body_com: np.ndarray  # (B, 3) body frame
     body_inertia: np.ndarray  # (B, 3, 3) body frame, about the COM
-    membership: np.ndarray  # (4, B) 1 where body b belongs to link l
     link_of_body: np.ndarray  # (B,)
-    weights: np.ndarray  # (4, B) mass fraction of body b in link l
-    joint_index: np.ndarray  # (3,) skeleton index of the ankle, knee and hip joints' child bodies
+    fraction: np.ndarray  # (B,) each body's share of its link's mass
     factor: np.ndarray  # (4,) 2 for the legs when both move together
     link_mass: np.ndarray  # (4,) kg, factor included
     point_body: np.ndarray  # (B + 5,) skeleton index: each body, the ankle, knee, hip children, calcn, toes
@@ -75,16 +72,14 @@ def _mass_properties(sk: Skeleton, bilateral: bool) -> _MassProperties:
     bodies = [sk.model.bodies[b] for b in names]
     mass = np.array([b.mass for b in bodies])
     link_of_body = np.array([link_of[b] for b in names])
-    membership = (link_of_body[None, :] == np.arange(4)[:, None]).astype(float)
-    link_total = membership @ mass
+    link_total = np.bincount(link_of_body, weights=mass, minlength=4)
     factor = np.array([2.0, 2.0, 2.0, 1.0]) if bilateral else np.ones(4)
     joint_index = [sk.index(b) for b in sm.joints]
     com = np.array([b.mass_center for b in bodies])
     point_body = np.array([sk.index(b) for b in names] + joint_index + [sk.index(HEEL_BODY), sk.index(TOE_BODY)],
                           np.int64)
-    return _MassProperties(mass, com, np.array([b.inertia for b in bodies]),
-                           membership, link_of_body, membership * mass / link_total[:, None],
-                           np.array(joint_index), factor, factor * link_total, point_body,
+    return _MassProperties(mass, np.array([b.inertia for b in bodies]), link_of_body, mass / link_total[link_of_body],
+                           factor, factor * link_total, point_body,
                            np.concatenate([com, np.asarray(sm.joint_centres, float).reshape(3, 3)]))
 
 
@@ -153,7 +148,7 @@ def planar_model(sk: Skeleton, poses: Poses, landmarks: FootLandmarks, contact: 
     n = len(x)
     points, com, inertia = np.empty((n, len(local), 2)), np.empty((n, 4, 2)), np.empty((n, 4))
     _lumped_links(np.ascontiguousarray(x), mp.point_body, local, mp.body_inertia, mp.body_mass, mp.link_of_body,
-                  mp.weights[mp.link_of_body, np.arange(nb)], mp.factor, points, com, inertia)
+                  mp.fraction, mp.factor, points, com, inertia)
     ankle, knee, hip, heel, toe = (points[:, nb + i] for i in range(5))
     ct = toe - heel
     t = ((ankle - heel) * ct).sum(-1) / (ct * ct).sum(-1)
