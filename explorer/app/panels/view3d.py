@@ -4,8 +4,6 @@ the state as the selected muscle."""
 
 from __future__ import annotations
 
-from ..jobs import Latest
-
 
 class ViewPanel:
     def __init__(self, gui, state, report, scene):
@@ -22,15 +20,14 @@ class ViewPanel:
             self.presentation = gui.add_checkbox("Presentation look", False)
             self.presentation.on_update(lambda _: report.guard("Presentation", self._on_presentation))
         scene.on_muscle_click(lambda name: report.guard("Muscle click", state.select, name))
-        # the invisible click band follows once a burst of moves settles (one message less per move)
-        self._pick = Latest(scene.update_pick, 0.2, report, "Muscle picking", alive=lambda: not state.closed)
         state.subscribe("view", self._draw)
         state.subscribe("model", self._on_model)
         self.scene.show(state.view, bool(self.arrow.value))
 
     def _draw(self, view):
-        self.scene.show(view, bool(self.arrow.value), pick=False)
-        self._pick.request()
+        # the invisible click band moves with the lines, in the same frame: moved later (once a burst
+        # settled) it cost the browser a whole extra frame after each move (+100 ms in bench_gui)
+        self.scene.show(view, bool(self.arrow.value))
 
     def _on_presentation(self):
         on = bool(self.presentation.value)
