@@ -80,7 +80,7 @@ def main(argv=None) -> int:
         print(f"error: --model {a.model}: {str(e).splitlines()[0] if str(e) else type(e).__name__}", file=sys.stderr)
         return 2
     if a.trial or a.grf:
-        from explorer import trial as trials
+        from explorer.trials import trial as trials
 
         try:
             trials.load_trial(a.trial or trials.DEFAULT_TRIAL, a.grf)
@@ -89,8 +89,8 @@ def main(argv=None) -> int:
             return 2
     lesson = None
     if a.lesson:
-        from explorer import lessons
-        from explorer.quantities import QUANTITIES
+        from explorer.teaching import lessons
+        from explorer.analyses.quantities import QUANTITIES
 
         try:
             lesson = lessons.read_lesson(a.lesson, muscles=explorer.right_side_muscles(model), quantities=QUANTITIES)

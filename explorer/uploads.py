@@ -4,7 +4,7 @@ An upload is bytes and a name. It is refused if over `max_bytes`; otherwise it i
 temporary folder and read there by a child process (a clean fork of a small server process) that must
 finish within `seconds` or is killed: a file crafted to be slow or memory-hungry costs the server
 nothing that lasts. The model (holding the uploaded bytes, for the 3D check's OpenSim), its meshes (read while the folder exists, each confined to it or the
-bundled geometry, see explorer.meshes) and the notes on what was skipped come back; the folder is
+bundled geometry, see explorer.osim.meshes) and the notes on what was skipped come back; the folder is
 removed as soon as the child is done. Identical uploads share one result: an LRU cache keyed by the
 content's SHA-256, bounded in entries.
 """
@@ -21,8 +21,8 @@ from collections import OrderedDict
 from dataclasses import dataclass, replace
 from pathlib import Path, PurePosixPath
 
-from .errors import InputError, ModelError
-from .model import Model
+from explorer.errors import InputError, ModelError
+from explorer.osim.model import Model
 
 MAX_BYTES = 20 * 2**20  # an .osim of the bundled kind is ~0.5 MB
 SECONDS = 30.0  # reading, meshes and one evaluation, in the child process
@@ -96,7 +96,7 @@ def _context():
 def _model_job(path: str):
     """In the child: the model at `path`, its meshes (notes for those skipped), and one evaluation."""
     import explorer
-    from explorer.meshes import body_meshes
+    from explorer.osim.meshes import body_meshes
 
     model = explorer.read_osim(path)
     notes: list[str] = []
@@ -106,13 +106,13 @@ def _model_job(path: str):
 
 
 def _trial_job(path: str, model=None):
-    from explorer import trial
+    from explorer.trials import trial
 
     return trial.read_trial(path, model)
 
 
 def _stance_job(path: str, time):
-    from explorer import trial
+    from explorer.trials import trial
 
     return trial.right_foot_stance(path, time)
 

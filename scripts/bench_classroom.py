@@ -23,7 +23,7 @@ import explorer  # noqa: E402
 from explorer.app.cache import Caches  # noqa: E402
 from explorer.app.server import UPDATE_WORKERS  # noqa: E402
 from explorer.app.state import TabState  # noqa: E402
-from explorer.classroom import Classroom  # noqa: E402
+from explorer.teaching.classroom import Classroom  # noqa: E402
 
 
 def ms(xs, q=None):

@@ -14,9 +14,12 @@ import time
 import numpy as np
 
 import explorer
-from explorer import outlines, trial
-from explorer.app import animation, figures, sagittal
-from explorer.quantities import QUANTITIES
+from explorer.figures import outlines
+from explorer.trials import trial
+from explorer.figures import animation
+from explorer.figures import charts as figures
+from explorer.figures import sagittal_figure as sagittal
+from explorer.analyses.quantities import QUANTITIES
 
 
 def load():

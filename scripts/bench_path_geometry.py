@@ -74,7 +74,7 @@ def main():
     args = ap.parse_args()
     if hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
-    path = explorer.model.ASSETS / "osim" / "LaiUhlrich2022.osim"
+    path = explorer.osim.loading.ASSETS / "osim" / "LaiUhlrich2022.osim"
     model = explorer.read_osim(path)
     one = ours_ms(model, postures(model, 1), 5 * args.repeats)
     grid = ours_ms(model, postures(model, 9025), args.repeats)

@@ -17,7 +17,8 @@ from pathlib import Path
 import numpy as np
 
 import explorer
-from explorer import sagittal, trial
+from explorer.dynamics import sagittal_model as sagittal
+from explorer.trials import trial
 
 ROOT = Path(__file__).resolve().parent.parent
 SOURCE = ROOT / "assets" / "trials" / "opencap_sts_mocap.mot"

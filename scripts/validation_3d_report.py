@@ -6,7 +6,7 @@ docs/validation_3d.md.
 Each --model (optionally NAME:POSTURES) gets its own section; the default is gait2354 with 200
 postures and LaiUhlrich2022 with 60 (its 3D solve is slower: 80 muscles, wrapping, two couplers).
 
-3D (explorer.opensim3d): both legs posed alike, gravity off, speeds zero, both calcanei welded
+3D (explorer.analyses.check3d): both legs posed alike, gravity off, speeds zero, both calcanei welded
 to the ground, one muscle at 1 N at a time, constrained accelerations, whole-body COM acceleration.
 2D: the paper's model pinned at B and the welded-foot variant, both legs moving together
 (bilateral: the 3D body carries two legs), and the one-leg default for reference.
@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 import explorer
-from explorer import opensim3d
+from explorer.analyses import check3d as opensim3d
 
 ROOT = Path(__file__).resolve().parent.parent
 VARIANTS = {

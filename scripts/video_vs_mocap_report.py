@@ -15,8 +15,10 @@ import numpy as np
 import pandas as pd
 
 import explorer
-from explorer import agreement, phases, trial
-from explorer.posture import OPENSIM_COLUMNS
+from explorer.trials import agreement
+from explorer.trials import phases
+from explorer.trials import trial
+from explorer.dynamics.posture import OPENSIM_COLUMNS
 
 MOCAP = "opencap_sts_mocap"
 VIDEOS = {"opencap_sts_video_mono": "OpenCap monocular", "opencap_sts_video_wham": "WHAM"}

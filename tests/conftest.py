@@ -21,7 +21,7 @@ def gait2392():
 
 def bundled_osim(name: str) -> Path:
     """The original .osim of a bundled model, shipped in assets/osim."""
-    return explorer.model.bundled_osim(name)
+    return explorer.osim.loading.bundled_osim(name)
 
 
 def opensim_or_skip():

@@ -94,7 +94,7 @@ def test_recolouring_does_not_evaluate_again(gait2354, counted):
     st.set_strength("quadriceps", -40)
     assert counted == []  # the posture did not change: its result is reused
     v = st.view
-    from explorer import capacity
+    from explorer.analyses import capacity
 
     cap = capacity.maximum_contributions(gait2354, v.result, {"quadriceps": 0.6})[0, 1]
     assert v.selected == "vas_int_r" and np.allclose(v.values, cap) and v.strength == {"quadriceps": 0.6}
@@ -141,7 +141,7 @@ def test_a_failing_listener_is_reported_and_the_others_still_run(gait2354):
 
 
 def test_trial_frames_set_theta0_and_the_posture(gait2354):
-    from explorer import trial as trials
+    from explorer.trials import trial as trials
 
     st, _ = make(gait2354)
     t = trials.read_trial(trials.SYNTHETIC_TRIAL)

@@ -10,15 +10,15 @@ import numpy as np
 import pytest
 
 import explorer
-from explorer import joint_accelerations as ja
-from explorer import lessons
+from explorer.analyses import joint_accelerations as ja
+from explorer.teaching import lessons
 from explorer.app.cache import Caches
 from explorer.app.panels.classroom import histogram_text, poll_text, status_text
 from explorer.app.panels.joint_accelerations import table_markdown
 from explorer.app.state import TabState
-from explorer.classroom import Status
-from explorer.explain import parse_number
-from explorer.predict_reveal import Poll
+from explorer.teaching.classroom import Status
+from explorer.analyses.explain import parse_number
+from explorer.teaching.predict_reveal import Poll
 
 
 def make(model):
@@ -132,7 +132,7 @@ def test_mirror_takes_the_presenters_view(gait2354):
 
 
 def test_mirror_follows_the_trial_frame(gait2354):
-    from explorer import trial
+    from explorer.trials import trial
 
     t = trial.read_trial(trial.SYNTHETIC_TRIAL)
     teacher, _ = make(gait2354)

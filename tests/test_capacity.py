@@ -7,9 +7,10 @@ import numpy as np
 import pytest
 
 import explorer
-from explorer import capacity
+from explorer.analyses import capacity
 from explorer.errors import InputError
-from explorer.model import ASSETS, ActiveForceLength
+from explorer.osim.loading import ASSETS
+from explorer.osim.model import ActiveForceLength
 
 from .conftest import opensim_or_skip, random_postures
 

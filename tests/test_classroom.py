@@ -7,8 +7,8 @@ import time
 import pytest
 
 from explorer import Options
-from explorer.classroom import CODE_ALPHABET, CODE_LENGTH, MAX_CODE_ATTEMPTS, Classroom, View, new_code
-from explorer.predict_reveal import Poll
+from explorer.teaching.classroom import CODE_ALPHABET, CODE_LENGTH, MAX_CODE_ATTEMPTS, Classroom, View, new_code
+from explorer.teaching.predict_reveal import Poll
 
 
 class Tab:

@@ -189,7 +189,7 @@ def test_physically_impossible_inertia_osim(tmp_path, inertia, message):
     (lambda d: d["coordinates"][0].update(default=float("inf")), "non-finite"),
 ])
 def test_bundled_json_model_is_validated(tmp_path, edit, message):
-    from explorer.model import bundled_path
+    from explorer.osim.loading import bundled_path
 
     d = json.loads(bundled_path("gait2354").read_text())
     edit(d)
@@ -200,7 +200,9 @@ def test_bundled_json_model_is_validated(tmp_path, edit, message):
 
 
 def test_the_bundled_models_pass_validation():
-    from explorer.model import bundled_osim, read_osim, validate
+    from explorer.osim.loading import bundled_osim
+    from explorer.osim.reader import read_osim
+    from explorer.osim.validation import validate
 
     for name in ("gait2354", "gait2392"):
         validate(explorer.load_model(name))
@@ -262,7 +264,7 @@ def test_out_into_a_missing_folder(args):
 
 def test_parquet_without_pyarrow_names_the_extra(tmp_path):
     code = ("import sys; sys.modules['pyarrow'] = None; sys.modules['pyarrow.parquet'] = None; "
-            "from explorer.cli import main; sys.exit(main(['grid', '--out', 'g.parquet']))")
+            "from explorer.cli.commands import main; sys.exit(main(['grid', '--out', 'g.parquet']))")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=tmp_path, timeout=120,
                        env={**__import__("os").environ, "PYTHONPATH": str(ROOT)})
     one_line_exit_2(r, "needs pyarrow", "explorer[parquet]")

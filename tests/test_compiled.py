@@ -1,8 +1,8 @@
-"""explorer.compiled.jit: numba's on-disk cache where it can write, an in-memory compile where not."""
+"""explorer.jit.jit: numba's on-disk cache where it can write, an in-memory compile where not."""
 
 import numpy as np
 
-from explorer import compiled
+from explorer import jit as compiled
 
 
 def test_falls_back_to_an_uncached_compile_where_numba_cannot_cache(monkeypatch):
@@ -26,6 +26,6 @@ def test_falls_back_to_an_uncached_compile_where_numba_cannot_cache(monkeypatch)
 
 
 def test_wrap_kernels_are_cached_on_disk_where_writable():
-    from explorer import wrap_rounds
+    from explorer.paths.wrap import rounds as wrap_rounds
 
     assert wrap_rounds.wrap_rows._cache.__class__.__name__ == "FunctionCache"

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import explorer
-from explorer.contact import Contact
+from explorer.dynamics.contact import Contact
 
 
 def test_free_joints_and_validation():

@@ -1,17 +1,19 @@
-"""explorer.distinct_poses: computing once per distinct pose gives the direct computation's numbers."""
+"""explorer.paths.distinct_poses: computing once per distinct pose gives the direct computation's numbers."""
 
 import numpy as np
 import pytest
 
 import explorer
-from explorer import distinct_poses, kinematics, muscles
-from explorer import evaluation as ev
+from explorer.paths import distinct_poses
+from explorer.paths import kinematics
+from explorer.paths import muscles
+from explorer.dynamics import evaluation as ev
 
 
 def _grid_coordinates(model, n=1500):
     sk, ps, cols, _, _, _, sm, wrt = ev._compiled(model)
     p = explorer.momentum_transfer_grid()[::6][:n]
-    angles, _ = explorer.sagittal.coordinates_and_ankle_rates(sm, explorer.posture.as_postures(p))
+    angles, _ = explorer.dynamics.sagittal_model.coordinates_and_ankle_rates(sm, explorer.dynamics.posture.as_postures(p))
     q = kinematics.default_coordinates(sk, len(p))
     q[:, cols] = np.radians(angles)
     return sk, ps, kinematics.enforce_couplers(sk, q), wrt

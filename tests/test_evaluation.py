@@ -6,8 +6,12 @@ import numpy as np
 import pytest
 
 import explorer
-from explorer import grid, kinematics, muscles, posture, sagittal
-from explorer.evaluation import GROUPED_FROM
+from explorer.dynamics import grid
+from explorer.paths import kinematics
+from explorer.paths import muscles
+from explorer.dynamics import posture
+from explorer.dynamics import sagittal_model as sagittal
+from explorer.dynamics.evaluation import GROUPED_FROM
 
 from .conftest import random_postures
 
@@ -86,7 +90,7 @@ def test_angle_bounds():
 def test_solve_spd_agrees_with_lapack_and_refuses_what_is_not_positive_definite(gait2354):
     """The compiled elimination gives LAPACK's solution, for one posture and for many, and
     refuses a matrix that is not positive definite (or not finite)."""
-    from explorer import potentials
+    from explorer.dynamics import potentials
 
     res = explorer.evaluate(gait2354, explorer.momentum_transfer_grid()[:200])
     a, b = res.mass_matrix, res.generalized_forces
@@ -108,7 +112,7 @@ def test_drawn_paths_of_a_wrapping_model_carry_the_tangent_points():
     """LaiUhlrich2022 wraps: the drawn path adds points, and every added point lies on the surface
     of one of that muscle's wrap cylinders (distance to its axis = its radius). An unwrapped
     model draws exactly its path points."""
-    from explorer.kinematics import xyz_body_fixed
+    from explorer.paths.kinematics import xyz_body_fixed
 
     lai = explorer.load_model("LaiUhlrich2022")
     res = explorer.evaluate(lai, [[0.0, 100.0, -100.0, 0.0], [0.0, 40.0, -20.0, 5.0]])

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 import explorer
-from explorer import explain
-from explorer.posture import INITIAL_POSTURE
+from explorer.analyses import explain
+from explorer.dynamics.posture import INITIAL_POSTURE
 
 
 def _close_to_shown(shown: float, value: float, digits: int):
@@ -97,7 +97,7 @@ def test_unknown_muscle(gait2354):
 
 
 def test_cli_explain(capsys, gait2354):
-    from explorer import cli
+    from explorer.cli import commands as cli
 
     args = ["explain", "--muscle", "soleus_r", "--theta1", "0", "--theta2", "90", "--theta3", "-90", "--pelvis-tilt", "0"]
     assert cli.main(args) == 0

@@ -1,12 +1,12 @@
-"""explorer.function_table: every function kind, compiled, gives what its own numpy method gives
+"""explorer.paths.function_table: every function kind, compiled, gives what its own numpy method gives
 (those are checked against OpenSim in test_opensim_reference), inside and outside its knots."""
 
 import numpy as np
 import pytest
 
-from explorer import functions as fn
+from explorer.osim import functions as fn
 from explorer.errors import ModelError
-from explorer.function_table import function_table, function_value
+from explorer.paths.function_table import function_table, function_value
 
 KNOTS_X = np.array([-1.2, -0.4, 0.1, 0.9, 1.7])
 KNOTS_Y = np.array([0.3, -0.2, 0.05, 0.4, -0.1])

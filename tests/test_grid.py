@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 
 import explorer
-from explorer import grid, posture
+from explorer.dynamics import grid
+from explorer.dynamics import posture
 
 from .conftest import ROOT
 

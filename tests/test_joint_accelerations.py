@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 import explorer
-from explorer import joint_accelerations as ja
-from explorer.posture import INITIAL_POSTURE
+from explorer.analyses import joint_accelerations as ja
+from explorer.dynamics.posture import INITIAL_POSTURE
 
 from .conftest import random_postures
 

@@ -4,7 +4,7 @@ import numpy as np
 
 import explorer
 from explorer.app import joint_arcs
-from explorer.posture import INITIAL_POSTURE
+from explorer.dynamics.posture import INITIAL_POSTURE
 
 
 def _turn(seg, centre):

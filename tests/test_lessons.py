@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 import explorer
-from explorer import lessons
-from explorer.lessons import LessonError
-from explorer.quantities import QUANTITIES
+from explorer.teaching import lessons
+from explorer.teaching.lessons import LessonError
+from explorer.analyses.quantities import QUANTITIES
 MINIMAL = {"title": "T", "steps": [{"posture": {"theta1": 0, "theta2": 90, "theta3": -90, "pelvic_tilt": 0},
                                     "quantity": "Support potential", "muscle": "soleus_r", "caption": "c"}]}
 
@@ -58,7 +58,7 @@ def test_soleus_lesson_claims(gait2354):
     # the predict step: the rectus femoris, then the soleus, ahead of the vasti
     step = lesson.steps[4]
     res = explorer.evaluate(gait2354, [step.posture], options=step.options)
-    k = np.where(res.trunk, -np.inf, explorer.joint_accelerations.induced_acceleration(res, "knee")[0])
+    k = np.where(res.trunk, -np.inf, explorer.analyses.joint_accelerations.induced_acceleration(res, "knee")[0])
     order = [res.muscles[i] for i in np.argsort(-k)]
     assert step.predict.answer == "largest" and order[:2] == ["rect_fem_r", "soleus_r"]
     assert order.index("vas_int_r") == 2

@@ -17,7 +17,7 @@ from tests.viser_ws import run_isolated
 
 import explorer
 from explorer.app import memory
-from explorer.model import bundled_osim
+from explorer.osim.loading import bundled_osim
 
 THETA1 = "\u03b81"
 ATTACKERS = 10

@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 
 import explorer
-from explorer import meshes
-from explorer.meshes import GEOMETRY_DIR, MeshRefused, body_meshes, confined, read_capped, read_vtp
-from explorer.model import bundled_osim
+from explorer.osim import meshes
+from explorer.osim.meshes import GEOMETRY_DIR, MeshRefused, body_meshes, confined, read_capped, read_vtp
+from explorer.osim.loading import bundled_osim
 
 FEMUR = "<mesh_file>femur_r.vtp</mesh_file>"
 

@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 
 import explorer
-from explorer import kinematics, muscles
+from explorer.paths import kinematics
+from explorer.paths import muscles
 from explorer.errors import ModelError
 
 from .conftest import opensim_or_skip, random_postures, bundled_osim
@@ -146,7 +147,7 @@ LAI = "LaiUhlrich2022.osim"
 
 
 def test_lai_uhlrich_2022_is_read_completely():
-    model = explorer.read_osim(explorer.model.ASSETS / "osim" / LAI)
+    model = explorer.read_osim(explorer.osim.loading.ASSETS / "osim" / LAI)
     assert len(model.muscles) == 80 and {m.kind for m in model.muscles} == {"Millard2012EquilibriumMuscle"}
     cylinders = [w for b in model.bodies.values() for w in b.wrap_objects]
     assert len(cylinders) == 44
@@ -161,7 +162,7 @@ def test_lai_uhlrich_2022_is_read_completely():
     k = couplers["knee_angle_r_beta"]
     assert k.independent == "knee_angle_r" and np.allclose(k.value(np.array([0.3, 1.2])), [0.3, 1.2])
     knee = next(j for j in model.joints if j.name == "walker_knee_r")
-    assert any(isinstance(a.function, explorer.functions.PolynomialFunction) for a in knee.axes)
+    assert any(isinstance(a.function, explorer.osim.functions.PolynomialFunction) for a in knee.axes)
     afl = model.muscle("addbrev_r").active_force_length
     assert (afl.min_norm_active_fiber_length, afl.transition_norm_fiber_length, afl.max_norm_active_fiber_length,
             afl.shallow_ascending_slope, afl.minimum_value) == (0.25, 0.77, 1.9, 0.75, 0.0)
@@ -169,7 +170,7 @@ def test_lai_uhlrich_2022_is_read_completely():
     welds = [j for j in model.joints if not j.axes]
     assert {j.child for j in welds} == {"hand_r", "hand_l"}
     # The bundled JSON form carries all of it.
-    again = explorer.model.from_json(explorer.model.to_json(model), "x.json")
+    again = explorer.osim.json_form.from_json(explorer.osim.json_form.to_json(model), "x.json")
     assert again.constraints == model.constraints and again.muscle("gasmed_r").wraps == model.muscle("gasmed_r").wraps
     assert again.wrap_object("Gmax1_at_pelvis_r").quadrant == "-x"
 
@@ -177,10 +178,10 @@ def test_lai_uhlrich_2022_is_read_completely():
 def test_inertia_breaking_the_triangle_inequality_is_read_as_opensim_reads_it():
     """LaiUhlrich2022's toes: principal moments 0.0001, 0.0002, 0.001 kg m^2 (the largest exceeds
     the sum of the others). OpenSim 4.6 loads and uses them unchanged, and so do we."""
-    model = explorer.read_osim(explorer.model.ASSETS / "osim" / LAI)
+    model = explorer.read_osim(explorer.osim.loading.ASSETS / "osim" / LAI)
     assert np.array_equal(np.diag(model.bodies["toes_r"].inertia), [0.0001, 0.0002, 0.001])
     osim = opensim_or_skip()
-    m = osim.Model(str(explorer.model.ASSETS / "osim" / LAI))
+    m = osim.Model(str(explorer.osim.loading.ASSETS / "osim" / LAI))
     m.initSystem()
     moments = m.getBodySet().get("toes_r").getInertia().getMoments()
     assert [moments[i] for i in range(3)] == [0.0001, 0.0002, 0.001]
@@ -188,7 +189,7 @@ def test_inertia_breaking_the_triangle_inequality_is_read_as_opensim_reads_it():
 
 def test_polynomial_function_against_opensim():
     osim = opensim_or_skip()
-    from explorer import functions as fn
+    from explorer.osim import functions as fn
 
     coefficients = (0.0108, -0.0252, -0.0328, 0.0791, -1.47e-08)
     theirs = osim.PolynomialFunction(osim.Vector([*coefficients]))

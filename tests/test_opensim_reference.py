@@ -5,8 +5,9 @@ import numpy as np
 import pytest
 
 import explorer
-from explorer import kinematics, muscles
-from explorer.evaluation import right_side_muscles
+from explorer.paths import kinematics
+from explorer.paths import muscles
+from explorer.dynamics.evaluation import right_side_muscles
 
 from .conftest import REFERENCE, opensim_or_skip, random_postures, bundled_osim
 
@@ -83,7 +84,7 @@ def test_live_opensim_at_new_postures(name):
 
 def test_live_opensim_functions():
     osim = opensim_or_skip()
-    from explorer import functions as fn
+    from explorer.osim import functions as fn
 
     rng = np.random.default_rng(3)
     for n in (2, 3, 4, 7, 12):

@@ -5,7 +5,7 @@ import pytest
 import shapely
 
 import explorer
-from explorer import outlines
+from explorer.figures import outlines
 
 
 def prism(poly_xy, depth=0.1):

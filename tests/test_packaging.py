@@ -3,8 +3,8 @@
 import tomllib
 
 import explorer
-from explorer.model import ASSETS, BUNDLED, bundled_osim
-from explorer.trial import DEFAULT_TRIAL, SYNTHETIC_TRIAL
+from explorer.osim.loading import ASSETS, BUNDLED, bundled_osim
+from explorer.trials.trial import DEFAULT_TRIAL, SYNTHETIC_TRIAL
 
 from .conftest import ROOT
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import explorer
-from explorer.model import ASSETS
+from explorer.osim.loading import ASSETS
 
 from .conftest import opensim_or_skip, random_postures
 from .test_dynamics import _chain_positions, _rigid_hat

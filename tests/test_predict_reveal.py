@@ -5,7 +5,7 @@ import pytest
 
 import explorer
 from explorer import InputError
-from explorer.predict_reveal import Poll, correct_answer
+from explorer.teaching.predict_reveal import Poll, correct_answer
 
 
 def test_correct_answer_skips_excluded_and_nan():

@@ -4,7 +4,9 @@ import numpy as np
 import pytest
 
 import explorer
-from explorer import capacity, quantities, whatif
+from explorer.analyses import capacity
+from explorer.analyses import quantities
+from explorer.analyses import whatif
 
 
 def test_every_quantity_from_the_result(gait2354):

@@ -7,8 +7,9 @@ import pytest
 import shapely
 
 import explorer
-from explorer import outlines
-from explorer.app import figures, sagittal
+from explorer.figures import outlines
+from explorer.figures import charts as figures
+from explorer.figures import sagittal_figure as sagittal
 
 
 @pytest.fixture(scope="module")

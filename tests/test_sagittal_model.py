@@ -6,9 +6,11 @@ import numpy as np
 import pytest
 
 import explorer
-from explorer import kinematics, posture, sagittal
+from explorer.paths import kinematics
+from explorer.dynamics import posture
+from explorer.dynamics import sagittal_model as sagittal
 from explorer.errors import ModelError
-from explorer.model import ASSETS
+from explorer.osim.loading import ASSETS
 
 from .conftest import opensim_or_skip, random_postures
 
@@ -118,7 +120,7 @@ TRIALS = ASSETS / "trials"
 def test_opencap_file_for_laiuhlrich_is_read_with_its_own_signs(lai):
     """A .mot as OpenCap writes it for LaiUhlrich2022 (knee positive, *_beta and arm columns) gives
     the postures of the same trial in gait2354's signs read with gait2354: no manual flip."""
-    from explorer import trial
+    from explorer.trials import trial
 
     gait = explorer.load_model("gait2354")
     ours = trial.read_trial(TRIALS / "opencap_sts_mocap_LaiUhlrich2022.mot", lai)
@@ -136,7 +138,7 @@ def test_opencap_file_for_laiuhlrich_is_read_with_its_own_signs(lai):
     ("subject01_walk1_ik.mot", "LaiUhlrich2022", "knee_angle_r is -17 deg"),
 ])
 def test_a_file_for_another_model_is_refused_in_one_line(file, model_name, message):
-    from explorer import trial
+    from explorer.trials import trial
     from explorer.errors import InputError
 
     with pytest.raises(InputError, match=message) as e:
@@ -145,7 +147,7 @@ def test_a_file_for_another_model_is_refused_in_one_line(file, model_name, messa
 
 
 def test_a_file_missing_a_sagittal_coordinate_names_it(tmp_path, lai):
-    from explorer import trial
+    from explorer.trials import trial
     from explorer.errors import InputError
 
     src = (TRIALS / "opencap_sts_mocap_LaiUhlrich2022.mot").read_text().replace("lumbar_extension", "lumbar_ext")

@@ -10,10 +10,12 @@ import pandas as pd
 import pytest
 
 import explorer
-from explorer import agreement, phases, trial
-from explorer import figure4 as f4
+from explorer.trials import agreement
+from explorer.trials import phases
+from explorer.trials import trial
+from explorer.trials import figure4 as f4
 from explorer.errors import InputError
-from explorer.trial import TRIALS_DIR
+from explorer.trials.trial import TRIALS_DIR
 
 from .conftest import ROOT
 
@@ -253,7 +255,7 @@ def test_a_pelvic_tilt_offset_is_named_as_the_cause(gait2354):
     attribution names pelvic tilt and explains the difference."""
     import dataclasses
 
-    from explorer.posture import opensim_angles, sagittal_angles
+    from explorer.dynamics.posture import opensim_angles, sagittal_angles
 
     a = trial.read_trial(STS["opencap_sts_mocap"])
     q = opensim_angles(a.postures)

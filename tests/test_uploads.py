@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import explorer
-from explorer.model import bundled_osim
+from explorer.osim.loading import bundled_osim
 from explorer.uploads import UploadCache, read_model_upload, read_stance_upload, read_trial_upload, safe_name
 
 FEMUR = b"<mesh_file>femur_r.vtp</mesh_file>"
@@ -110,7 +110,7 @@ def test_cache_is_bounded_least_recently_used_first(tmpdir_watch):
 
 
 def test_trial_and_stance_uploads(tmpdir_watch):
-    from explorer import trial as trials
+    from explorer.trials import trial as trials
 
     csv = trials.SYNTHETIC_TRIAL
     t = read_trial_upload("../my trial.csv", csv.read_bytes())
@@ -132,7 +132,7 @@ def test_uploaded_model_can_be_3d_checked_and_leaves_no_file(tmpdir_watch, gait2
     """The upload's file is gone once read; the 3D check writes the kept bytes out just for OpenSim to read."""
     from dataclasses import replace
 
-    from explorer import opensim3d
+    from explorer.analyses import check3d as opensim3d
 
     from .conftest import opensim_or_skip
 
@@ -147,7 +147,7 @@ def test_uploaded_model_can_be_3d_checked_and_leaves_no_file(tmpdir_watch, gait2
     assert c.muscles == ref.muscles
     assert np.allclose(c.three.task, ref.three.task, rtol=1e-9, atol=1e-12)
     assert c.correlation > 0.95
-    from explorer import trial as trials
+    from explorer.trials import trial as trials
 
     ik = trials.TRIALS_DIR / "subject01_walk1_ik.mot"  # a trial read with the uploaded model's coordinates
     t = read_trial_upload(ik.name, ik.read_bytes(), up.model)

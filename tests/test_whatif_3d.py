@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 import explorer
-from explorer import opensim3d, whatif
+from explorer.analyses import check3d as opensim3d
+from explorer.analyses import whatif
 from explorer.errors import InputError
 
 from .conftest import opensim_or_skip, bundled_osim
@@ -46,7 +47,7 @@ def test_3d_potentials_agree_with_the_welded_2d_model(gait2354):
 
 
 def test_compare_recipe_matches_the_potentials_and_capacities(gait2354):
-    from explorer import capacity
+    from explorer.analyses import capacity
 
     a, b = [0, 90, -90, 0], [-20, 90, -110, -15]
     cmp, res = whatif.compare(gait2354, a, b, strength={"quadriceps": 0.6})
@@ -57,7 +58,7 @@ def test_compare_recipe_matches_the_potentials_and_capacities(gait2354):
     assert np.allclose(d, res.support[1] - res.support[0])
     grouped, _ = whatif.compare(gait2354, a, b, sum_groups=True)
     i = grouped.labels.index("vasti")
-    from explorer.groups import groups_for
+    from explorer.analyses.groups import groups_for
 
     vasti = [res.muscles.index(m) for m in groups_for(res.muscles)["vasti"]]
     assert grouped.support_a[i] == pytest.approx(res.support[0, vasti].mean())  # potentials: mean per newton

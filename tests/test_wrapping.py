@@ -10,7 +10,7 @@ from explorer.errors import InputError
 from .conftest import REFERENCE, opensim_or_skip
 
 TOL = 1e-6  # m: the bar (measured: ~1e-14, the gastrocnemii included)
-LAI = explorer.model.ASSETS / "osim" / "LaiUhlrich2022.osim"
+LAI = explorer.osim.loading.ASSETS / "osim" / "LaiUhlrich2022.osim"
 
 
 @pytest.fixture(scope="module")
@@ -49,7 +49,7 @@ def test_committed_reference_moment_arms(ref, ours):
 
 
 def test_committed_reference_body_poses(lai, ref):
-    from explorer import kinematics
+    from explorer.paths import kinematics
 
     sk = kinematics.skeleton(lai)
     cols = list(ref["coordinate_names"])
@@ -112,7 +112,8 @@ def test_path_geometry_inputs(lai):
 
 
 def test_gait_models_take_no_wrapping_stage(gait2354, gait2392):
-    from explorer import kinematics, muscles
+    from explorer.paths import kinematics
+    from explorer.paths import muscles
 
     for model in (gait2354, gait2392):
         sk = kinematics.skeleton(model)
@@ -176,7 +177,8 @@ def _synthetic_wrapped(quadrant: str, two: bool) -> str:
 @pytest.mark.parametrize("quadrant", ["all", "+x", "-x", "y", "-y", "+z", "-z"])
 def test_live_opensim_every_quadrant_one_and_two_cylinders(tmp_path, quadrant):
     osim = opensim_or_skip()
-    from explorer import kinematics, muscles
+    from explorer.paths import kinematics
+    from explorer.paths import muscles
 
     q = np.random.default_rng(0).uniform(-1.9, 1.9, (30, 3))
     wrt = ("q1", "q2", "q3")

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 
 import explorer
-from explorer.grid import axis_values, full_grid
+from explorer.dynamics.grid import axis_values, full_grid
 
 log = logging.getLogger("explorer.app")
 
@@ -101,7 +101,7 @@ class Cache:
 
     def outliner(self, bodies, rotation_step: float = 0.0):
         """The model's sagittal bone outliner (full-resolution meshes, outlines cached), built once."""
-        from explorer.outlines import Outliner, model_meshes
+        from explorer.figures.outlines import Outliner, model_meshes
 
         with self._lock:
             ol = self._outliners.get(rotation_step)
@@ -141,7 +141,7 @@ class Cache:
             return grid
         from dataclasses import replace
 
-        from explorer.quantities import QUANTITIES
+        from explorer.analyses.quantities import QUANTITIES
 
         key = (id(grid), tuple(sorted(strength.items())))
         with self._lock:
@@ -160,7 +160,7 @@ class Cache:
         return g
 
     def _compute(self, options) -> GridData:
-        from explorer.quantities import QUANTITIES
+        from explorer.analyses.quantities import QUANTITIES
 
         t = time.perf_counter()
         pts = full_grid()
@@ -184,7 +184,7 @@ class Cache:
 
 
 def _limit(v):
-    from .colors import symmetric_limit
+    from explorer.figures.colors import symmetric_limit
 
     return symmetric_limit(v)
 

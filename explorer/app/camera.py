@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .view_geometry import CAMERA_FOV, framing
+from explorer.app.view_geometry import CAMERA_FOV, framing
 
 
 class CameraFraming:

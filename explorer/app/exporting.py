@@ -104,8 +104,8 @@ def overlay(width: int, height: int, limit: float | None, label: str = "", unit:
     import matplotlib as mpl
     from matplotlib.colors import Normalize
 
-    from .colors import CMAP_NAME
-    from .figures import new_figure
+    from explorer.figures.colors import CMAP_NAME
+    from explorer.figures.charts import new_figure
 
     dpi = 100.0 * height / 1080.0
     fig = new_figure(width / dpi, height / dpi, dpi=dpi)

@@ -10,7 +10,7 @@ import tempfile
 import threading
 from pathlib import Path
 
-from explorer.quantities import QUANTITIES
+from explorer.analyses.quantities import QUANTITIES
 
 MAX_FILES = 200
 MAX_BYTES = 200 * 2**20

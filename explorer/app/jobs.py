@@ -8,7 +8,7 @@ import time
 import traceback
 from concurrent.futures import ThreadPoolExecutor
 
-from .budget import BUDGET, Cancelled
+from explorer.app.budget import BUDGET, Cancelled
 
 log = logging.getLogger("explorer.app")
 REPEAT_WINDOW_S = 8.0

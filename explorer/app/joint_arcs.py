@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from explorer import joint_accelerations as ja
+from explorer.analyses import joint_accelerations as ja
 
 RADIUS = 0.07  # m
 MAX_SWEEP = np.radians(300.0)

@@ -12,11 +12,11 @@ from pathlib import Path
 import viser
 
 import explorer
-from explorer.classroom import Classroom
+from explorer.teaching.classroom import Classroom
 
-from . import memory, validation
-from .cache import Caches
-from .tab import Tab
+from explorer.app import memory, validation
+from explorer.app.cache import Caches
+from explorer.app.tab import Tab
 
 log = logging.getLogger("explorer.app")
 UPDATE_WORKERS = 2  # posture updates of every tab share these threads (the machine has 2 cores)

@@ -26,11 +26,11 @@ from dataclasses import dataclass
 import numpy as np
 
 import explorer
-from explorer.groups import GROUPS, model_muscle
-from explorer.quantities import QUANTITIES, Quantity
+from explorer.analyses.groups import GROUPS, model_muscle
+from explorer.analyses.quantities import QUANTITIES, Quantity
 
-from .colors import symmetric_limit
-from .state_teaching import TeachingMixin
+from explorer.figures.colors import symmetric_limit
+from explorer.app.state_teaching import TeachingMixin
 
 log = logging.getLogger("explorer.app")
 

@@ -9,9 +9,9 @@ methods; a step is applied through the state's own setters, so it is drawn like 
 
 from __future__ import annotations
 
-from explorer import lessons
-from explorer.classroom import View
-from explorer.quantities import QUANTITIES
+from explorer.teaching import lessons
+from explorer.teaching.classroom import View
+from explorer.analyses.quantities import QUANTITIES
 
 
 class TeachingMixin:

@@ -9,26 +9,26 @@ import logging
 
 import numpy as np
 
-from . import browser
-from .budget import BUDGET
-from .jobs import Reporter
-from .panels.capacity import CapacityPanel
-from .panels.check3d import Check3DPanel
-from .panels.classroom import ClassroomPanel
-from .panels.colouring import ColouringPanel
-from .panels.export import ExportPanel
-from .panels.grid_views import GridViewsPanel
-from .panels.how_computed import HowComputedPanel
-from .panels.joint_accelerations import JointAccelerationsPanel
-from .panels.lessons import LessonsPanel
-from .panels.model import ModelPanel
-from .panels.posture import PosturePanel
-from .panels.trial import TrialPanel
-from .panels.view3d import ViewPanel
-from .panels.whatif import WhatIfPanel
-from .scene import Scene
-from .state import TabState
-from .view_geometry import FRAME_POSTURES, body_box, meshes_for, sagittal_muscles
+from explorer.app import browser
+from explorer.app.budget import BUDGET
+from explorer.app.jobs import Reporter
+from explorer.app.panels.capacity import CapacityPanel
+from explorer.app.panels.check3d import Check3DPanel
+from explorer.app.panels.classroom import ClassroomPanel
+from explorer.app.panels.colouring import ColouringPanel
+from explorer.app.panels.export import ExportPanel
+from explorer.app.panels.grid_views import GridViewsPanel
+from explorer.app.panels.how_computed import HowComputedPanel
+from explorer.app.panels.joint_accelerations import JointAccelerationsPanel
+from explorer.app.panels.lessons import LessonsPanel
+from explorer.app.panels.model import ModelPanel
+from explorer.app.panels.posture import PosturePanel
+from explorer.app.panels.trial import TrialPanel
+from explorer.app.panels.view3d import ViewPanel
+from explorer.app.panels.whatif import WhatIfPanel
+from explorer.app.scene import Scene
+from explorer.app.state import TabState
+from explorer.app.view_geometry import FRAME_POSTURES, body_box, meshes_for, sagittal_muscles
 
 log = logging.getLogger("explorer.app")
 TITLE = "**Sit-to-stand IAA explorer** \u2014 4-link model (Schloemer & Siston)"

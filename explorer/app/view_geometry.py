@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from explorer.meshes import body_meshes
+from explorer.osim.meshes import body_meshes
 
 PLANE_Z = 0.2  # the 4-link model is drawn in this sagittal plane, in front of the right leg (camera at +Z)
 CAMERA_FOV = np.radians(40.0)
@@ -33,7 +33,7 @@ DECIMATE_CELL = 0.012  # m
 def merged_body_meshes(model, body):
     """All meshes of one body as one (vertices, faces) pair, body frame; None if it has none. Large meshes
     are simplified for display (the core's meshes are untouched). A mesh that cannot be read (missing, or
-    refused: see explorer.meshes) is left out; the others are still drawn."""
+    refused: see explorer.osim.meshes) is left out; the others are still drawn."""
     ms = body_meshes(model, body, notes=[])
     if not ms:
         return None

@@ -113,8 +113,9 @@ def test_wrong_code_does_not_present(classroom):
 
 def test_three_lessons_load_and_step(browser_context, server, tmp_path):
     import explorer
-    from explorer import explain, lessons
-    from explorer.posture import opensim_angles
+    from explorer.analyses import explain
+    from explorer.teaching import lessons
+    from explorer.dynamics.posture import opensim_angles
 
     pg = open_page(browser_context, server["url"])
     try:
@@ -145,7 +146,7 @@ def test_three_lessons_load_and_step(browser_context, server, tmp_path):
                 wait_text(pg, "step 1 of 5")
                 open_folder(pg, "Joint accelerations")
                 wait_text(pg, "Per newton of soleus_r tension")
-                knee = explorer.joint_accelerations.table(explorer.evaluate(model, [lesson.steps[0].posture]),
+                knee = explorer.analyses.joint_accelerations.table(explorer.evaluate(model, [lesson.steps[0].posture]),
                                                           "soleus_r").rows[1]
                 wait_text(pg, f"+{explain.format_number(knee.value, 4)}")  # the table's knee row, to 4 digits
                 pg.wait_for_timeout(1500)

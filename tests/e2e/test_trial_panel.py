@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import re
 
-from explorer.trial import TRIALS_DIR
+from explorer.trials.trial import TRIALS_DIR
 from helpers import body, image_of_size, open_folder, wait_change, wait_text
 
 SQUAT = TRIALS_DIR / "opencap_squat_mocap.mot"

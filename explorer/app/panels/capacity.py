@@ -5,12 +5,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from explorer import capacity
-from explorer.groups import combine, groups_for
+from explorer.analyses import capacity
+from explorer.analyses.groups import combine, groups_for
 
-from .. import gui_images, livebars
-from ..jobs import Latest
-from ..view_geometry import PLANE_Z
+from explorer.app import gui_images
+from explorer.figures import livebars
+from explorer.app.jobs import Latest
+from explorer.app.view_geometry import PLANE_Z
 
 POLY_SCALE = 0.01  # m drawn per m s^-2 of COM acceleration
 GRAVITY = 9.81

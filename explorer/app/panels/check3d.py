@@ -1,4 +1,4 @@
-"""3D check: the current posture's 2D potentials beside the full 3D OpenSim model's (explorer.opensim3d)."""
+"""3D check: the current posture's 2D potentials beside the full 3D OpenSim model's (explorer.analyses.check3d)."""
 
 from __future__ import annotations
 
@@ -6,10 +6,10 @@ import logging
 
 import numpy as np
 
-from explorer import opensim3d
-from explorer.groups import combine
+from explorer.analyses import check3d as opensim3d
+from explorer.analyses.groups import combine
 
-from ..jobs import in_background
+from explorer.app.jobs import in_background
 
 log = logging.getLogger("explorer.app")
 

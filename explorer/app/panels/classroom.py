@@ -1,12 +1,12 @@
 """Classroom: become the presenter (with the server's code), or follow the presenter and leave to explore alone;
-predict, then reveal. The hub (explorer.classroom) is plain Python; this panel joins it for the tab, publishes
+predict, then reveal. The hub (explorer.teaching.classroom) is plain Python; this panel joins it for the tab, publishes
 the presenter's view and applies the presenter's view to a follower's state through the state's methods."""
 
 from __future__ import annotations
 
-from explorer.predict_reveal import ANSWERS, Poll
-from explorer.classroom import View
-from explorer.quantities import QUANTITIES
+from explorer.teaching.predict_reveal import ANSWERS, Poll
+from explorer.teaching.classroom import View
+from explorer.analyses.quantities import QUANTITIES
 
 DEFAULT_QUESTION = "Which muscle will have the largest value here?"
 

@@ -6,9 +6,9 @@ from functools import lru_cache
 
 import numpy as np
 
-from explorer.quantities import QUANTITIES
+from explorer.analyses.quantities import QUANTITIES
 
-from .. import figures
+from explorer.figures import charts as figures
 
 
 def legend_text(view) -> str:

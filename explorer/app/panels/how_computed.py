@@ -1,13 +1,13 @@
 """How it is computed: the selected muscle's potential at the current posture, step by step with units and
-the paper's equation numbers (explorer.explain), and one click to copy it as Markdown or LaTeX."""
+the paper's equation numbers (explorer.analyses.explain), and one click to copy it as Markdown or LaTeX."""
 
 from __future__ import annotations
 
 import json
 
-from explorer import explain
+from explorer.analyses import explain
 
-from ..jobs import Latest
+from explorer.app.jobs import Latest
 
 HIDDEN = "*Hidden until the reveal.*"
 # Copies on the page (the click's user activation is still fresh): the Clipboard API where the page is a

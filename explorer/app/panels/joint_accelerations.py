@@ -3,12 +3,12 @@
 
 from __future__ import annotations
 
-from explorer import joint_accelerations as ja
-from explorer.explain import format_number
+from explorer.analyses import joint_accelerations as ja
+from explorer.analyses.explain import format_number
 
-from ..jobs import Latest
-from ..joint_arcs import arcs
-from ..view_geometry import PLANE_Z
+from explorer.app.jobs import Latest
+from explorer.app.joint_arcs import arcs
+from explorer.app.view_geometry import PLANE_Z
 
 HIDDEN = "*Hidden until the reveal.*"
 

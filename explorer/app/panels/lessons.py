@@ -6,7 +6,7 @@ from __future__ import annotations
 from functools import lru_cache
 from pathlib import Path
 
-from explorer import lessons
+from explorer.teaching import lessons
 
 NONE = "(choose a lesson)"
 

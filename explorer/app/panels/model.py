@@ -7,9 +7,9 @@ from pathlib import Path
 
 import explorer
 from explorer import uploads
-from explorer.contact import PIVOT_NAMES
+from explorer.dynamics.contact import PIVOT_NAMES
 
-from ..jobs import upload_job
+from explorer.app.jobs import upload_job
 
 log = logging.getLogger("explorer.app")
 MODELS = {"gait2354 (default)": "gait2354", "gait2392": "gait2392", "LaiUhlrich2022 (OpenCap)": "LaiUhlrich2022"}
@@ -94,7 +94,7 @@ class ModelPanel:
                                      auto_close_seconds=6.0)
 
     def _show_info(self, model):
-        from ..view_geometry import meshes_for
+        from explorer.app.view_geometry import meshes_for
 
         meshes = meshes_for(self.state.cache, self.state.view.result.bodies)
         self.info.content = model_info(model, [b for b, m in meshes.items() if m is None])

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from explorer.grid import TABLE1
+from explorer.dynamics.grid import TABLE1
 
-from ..state import DEFAULT, PRESETS
+from explorer.app.state import DEFAULT, PRESETS
 
 SLIDERS = (("theta1", "\u03b81 shank (deg)"), ("theta2", "\u03b82 thigh (deg)"), ("theta3", "\u03b83 HAT (deg)"),
            ("pelvic_tilt", "Pelvic tilt (deg)"))

@@ -1,5 +1,5 @@
 """What-if: pin posture A and compare the current posture B with it; search the grid for the postures
-that maximise a muscle group's support (the core's recipes, explorer.whatif)."""
+that maximise a muscle group's support (the core's recipes, explorer.analyses.whatif)."""
 
 from __future__ import annotations
 
@@ -7,10 +7,11 @@ import time
 
 import numpy as np
 
-from explorer import capacity, whatif
-from explorer.groups import groups_for
+from explorer.analyses import capacity
+from explorer.analyses import whatif
+from explorer.analyses.groups import groups_for
 
-from ..jobs import Latest, in_background
+from explorer.app.jobs import Latest, in_background
 
 HINT = "Pin a posture as A, then move the sliders (B)."
 

@@ -1,0 +1,269 @@
+"""The scalar functions OpenSim models use for joint transforms and moving path points.
+
+Each function maps a coordinate value (array, any shape) to a value and a derivative of the same
+shape. The splines reproduce OpenSim's own evaluation, extrapolation included: the models do not
+clamp coordinates, and Table 1 reaches beyond some of their ranges.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+# OpenSim's SimmSpline guards its divided differences with this (SimmMacros.h).
+_TINY = 1.0e-5
+
+
+from explorer.errors import ModelError
+
+
+@dataclass(frozen=True)
+class Constant:
+    value: float
+
+    def __call__(self, x):
+        return np.full(np.shape(x), self.value, dtype=float)
+
+    def derivative(self, x):
+        return np.zeros(np.shape(x))
+
+    @property
+    def is_constant(self) -> bool:
+        return True
+
+
+@dataclass(frozen=True)
+class LinearFunction:
+    slope: float
+    intercept: float
+
+    def __call__(self, x):
+        return self.slope * np.asarray(x, dtype=float) + self.intercept
+
+    def derivative(self, x):
+        return np.full(np.shape(x), self.slope, dtype=float)
+
+    is_constant = False
+
+
+def _check_knots(kind: str, x: np.ndarray, y: np.ndarray, minimum: int) -> None:
+    if x.ndim != 1 or x.shape != y.shape:
+        raise ModelError(f"{kind}: x and y must be 1-D of equal length, got {x.shape} and {y.shape}")
+    if len(x) < minimum:
+        raise ModelError(f"{kind}: needs at least {minimum} points, got {len(x)}")
+    if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))):
+        raise ModelError(f"{kind}: non-finite knot values")
+    if np.any(np.diff(x) <= 0):
+        raise ModelError(f"{kind}: x values must be strictly increasing")
+
+
+@dataclass(frozen=True)
+class _CubicPieces:
+    """A piecewise cubic y = y_i + b_i dx + c_i dx^2 + d_i dx^3 on [x_i, x_i+1]."""
+
+    x: np.ndarray
+    y: np.ndarray
+    b: np.ndarray = field(repr=False)
+    c: np.ndarray = field(repr=False)
+    d: np.ndarray = field(repr=False)
+
+    def _interval(self, x):
+        x = np.asarray(x, dtype=float)
+        i = np.minimum(np.maximum(np.searchsorted(self.x, x, side="right") - 1, 0), len(self.x) - 2)
+        return x, i, x - self.x[i]
+
+    def _outside(self, x):
+        return (x < self.x[0]) | (x > self.x[-1])
+
+    def __call__(self, x):
+        x, i, dx = self._interval(x)
+        value = self.y[i] + dx * (self.b[i] + dx * (self.c[i] + dx * self.d[i]))
+        out = self._outside(x)
+        if out.any():  # outside the knots OpenSim extrapolates along the end slope
+            lo = self.y[0] + (x - self.x[0]) * self.b[0]
+            hi = self.y[-1] + (x - self.x[-1]) * self.b[-1]
+            value = np.where(x < self.x[0], lo, np.where(x > self.x[-1], hi, value))
+        return value
+
+    def derivative(self, x):
+        x, i, dx = self._interval(x)
+        slope = self.b[i] + dx * (2.0 * self.c[i] + 3.0 * dx * self.d[i])
+        if self._outside(x).any():
+            slope = np.where(x < self.x[0], self.b[0], np.where(x > self.x[-1], self.b[-1], slope))
+        return slope
+
+    is_constant = False
+
+
+def simm_spline(x, y) -> "SimmSpline":
+    """OpenSim's SimmSpline: a cubic spline whose end third derivatives come from divided
+    differences (Forsythe, Malcolm & Moler), linear with the end slope outside the knots."""
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float)
+    _check_knots("SimmSpline", x, y, 2)
+    n = len(x)
+    if n == 2:
+        slope = (y[1] - y[0]) / max(_TINY, x[1] - x[0])
+        return SimmSpline(x, y, np.full(2, slope), np.zeros(2), np.zeros(2))
+    b = np.zeros(n)
+    c = np.zeros(n)
+    d = np.zeros(n)
+    # Tridiagonal system: b diagonal, d off-diagonal, c right-hand side.
+    d[0] = max(_TINY, x[1] - x[0])
+    c[1] = (y[1] - y[0]) / d[0]
+    for i in range(1, n - 1):
+        d[i] = max(_TINY, x[i + 1] - x[i])
+        b[i] = 2.0 * (d[i - 1] + d[i])
+        c[i + 1] = (y[i + 1] - y[i]) / d[i]
+        c[i] = c[i + 1] - c[i]
+    b[0] = -d[0]
+    b[-1] = -d[n - 2]
+    c[0] = c[-1] = 0.0
+    if n > 3:
+        d31 = max(_TINY, x[3] - x[1])
+        d20 = max(_TINY, x[2] - x[0])
+        d1 = max(_TINY, x[n - 1] - x[n - 3])
+        d2 = max(_TINY, x[n - 2] - x[n - 4])
+        d30 = max(_TINY, x[3] - x[0])
+        d3 = max(_TINY, x[n - 1] - x[n - 4])
+        c[0] = (c[2] / d31 - c[1] / d20) * d[0] * d[0] / d30
+        c[-1] = -(c[n - 2] / d1 - c[n - 3] / d2) * d[n - 2] * d[n - 2] / d3
+    for i in range(1, n):
+        t = d[i - 1] / b[i - 1]
+        b[i] -= t * d[i - 1]
+        c[i] -= t * c[i - 1]
+    c[-1] /= b[-1]
+    for i in range(n - 2, -1, -1):
+        c[i] = (c[i] - d[i] * c[i + 1]) / b[i]
+    b[-1] = (y[-1] - y[-2]) / d[n - 2] + d[n - 2] * (c[n - 2] + 2.0 * c[-1])
+    for i in range(n - 1):
+        b[i] = (y[i + 1] - y[i]) / d[i] - d[i] * (c[i + 1] + 2.0 * c[i])
+        d[i] = (c[i + 1] - c[i]) / d[i]
+        c[i] *= 3.0
+    c[-1] *= 3.0
+    d[-1] = d[n - 2]
+    return SimmSpline(x, y, b, c, d)
+
+
+class SimmSpline(_CubicPieces):
+    pass
+
+
+def natural_cubic_spline(x, y) -> "NaturalCubicSpline":
+    """OpenSim 4.6 registers `NaturalCubicSpline` as an alias of SimmSpline (checked with
+    `OpenSimObject.newInstanceOfType`), so it is the same spline, not a zero-curvature one."""
+    s = simm_spline(x, y)
+    return NaturalCubicSpline(s.x, s.y, s.b, s.c, s.d)
+
+
+class NaturalCubicSpline(_CubicPieces):
+    pass
+
+
+@dataclass(frozen=True)
+class PiecewiseLinearFunction:
+    x: np.ndarray
+    y: np.ndarray
+
+    def __post_init__(self):
+        _check_knots("PiecewiseLinearFunction", np.asarray(self.x), np.asarray(self.y), 2)
+
+    def _slopes(self):
+        return np.diff(self.y) / np.diff(self.x)
+
+    def __call__(self, x):
+        x = np.asarray(x, dtype=float)
+        i = np.clip(np.searchsorted(self.x, x, side="right") - 1, 0, len(self.x) - 2)
+        return self.y[i] + (x - self.x[i]) * self._slopes()[i]
+
+    def derivative(self, x):
+        x = np.asarray(x, dtype=float)
+        i = np.clip(np.searchsorted(self.x, x, side="right") - 1, 0, len(self.x) - 2)
+        return self._slopes()[i]
+
+    is_constant = False
+
+
+@dataclass(frozen=True)
+class MultiplierFunction:
+    scale: float
+    function: object
+
+    def __call__(self, x):
+        return self.scale * self.function(x)
+
+    def derivative(self, x):
+        return self.scale * self.function.derivative(x)
+
+    @property
+    def is_constant(self) -> bool:
+        return self.function.is_constant
+
+
+@dataclass(frozen=True)
+class PolynomialFunction:
+    """OpenSim's PolynomialFunction: coefficients from the highest order to the constant."""
+
+    coefficients: tuple[float, ...]
+
+    def __post_init__(self):
+        if not self.coefficients or not all(np.isfinite(self.coefficients)):
+            raise ModelError("PolynomialFunction: needs at least one finite coefficient")
+
+    def __call__(self, x):
+        x = np.asarray(x, dtype=float)
+        value = np.zeros(x.shape)
+        for c in self.coefficients:  # Horner
+            value = value * x + c
+        return value
+
+    def derivative(self, x):
+        x = np.asarray(x, dtype=float)
+        n = len(self.coefficients) - 1
+        slope = np.zeros(x.shape)
+        for i, c in enumerate(self.coefficients[:-1]):
+            slope = slope * x + (n - i) * c
+        return slope
+
+    @property
+    def is_constant(self) -> bool:
+        return len(self.coefficients) == 1 or not any(self.coefficients[:-1])
+
+
+Function = (Constant | LinearFunction | SimmSpline | NaturalCubicSpline | PiecewiseLinearFunction | MultiplierFunction
+            | PolynomialFunction)
+
+
+def to_dict(f) -> dict:
+    """A JSON-ready description from which `from_dict` rebuilds the identical function."""
+    if isinstance(f, Constant):
+        return {"type": "Constant", "value": f.value}
+    if isinstance(f, LinearFunction):
+        return {"type": "LinearFunction", "coefficients": [f.slope, f.intercept]}
+    if isinstance(f, (SimmSpline, NaturalCubicSpline, PiecewiseLinearFunction)):
+        return {"type": type(f).__name__, "x": f.x.tolist(), "y": f.y.tolist()}
+    if isinstance(f, MultiplierFunction):
+        return {"type": "MultiplierFunction", "scale": f.scale, "function": to_dict(f.function)}
+    if isinstance(f, PolynomialFunction):
+        return {"type": "PolynomialFunction", "coefficients": list(f.coefficients)}
+    raise ModelError(f"cannot serialise function {f!r}")
+
+
+def from_dict(d: dict):
+    kind = d["type"]
+    if kind == "Constant":
+        return Constant(float(d["value"]))
+    if kind == "LinearFunction":
+        return LinearFunction(*map(float, d["coefficients"]))
+    if kind == "SimmSpline":
+        return simm_spline(d["x"], d["y"])
+    if kind == "NaturalCubicSpline":
+        return natural_cubic_spline(d["x"], d["y"])
+    if kind == "PiecewiseLinearFunction":
+        return PiecewiseLinearFunction(np.asarray(d["x"], float), np.asarray(d["y"], float))
+    if kind == "MultiplierFunction":
+        return MultiplierFunction(float(d["scale"]), from_dict(d["function"]))
+    if kind == "PolynomialFunction":
+        return PolynomialFunction(tuple(map(float, d["coefficients"])))
+    raise ModelError(f"unsupported function type {kind!r}")

@@ -1,0 +1,396 @@
+"""Reading an OpenSim model file (.osim, format 40000) into the dataclasses of `model`.
+
+Anything that would change a number (a wrap surface other than a cylinder, another constraint,
+joint or function type, a path-point type we do not model) is refused with an error naming the
+element and the file, so that no result is silently different from OpenSim's.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from defusedxml import ElementTree as SafeET  # refuses entity expansion and external entities
+
+from explorer.osim import functions as fn
+from explorer.errors import ModelError
+from explorer.osim.model import Mesh, WrapCylinder, Body, Coordinate, TransformAxis, Joint, PathPoint, PathWrap, ActiveForceLength, Muscle, CoordinateCoupler, Model
+from explorer.osim.validation import validate
+
+
+_FUNCTION_TAGS = {"Constant", "LinearFunction", "SimmSpline", "NaturalCubicSpline",
+                  "PiecewiseLinearFunction", "MultiplierFunction", "PolynomialFunction"}
+_QUADRANTS = {"all", "x", "+x", "-x", "y", "+y", "-y", "z", "+z", "-z"}
+_WRAP_METHODS = {"hybrid", "midpoint", "axial"}
+_SUPPORTED_JOINTS = {"CustomJoint", "PinJoint", "WeldJoint"}
+_SUPPORTED_POINTS = {"PathPoint", "ConditionalPathPoint", "MovingPathPoint"}
+_SUPPORTED_MUSCLES = {"Thelen2003Muscle", "Millard2012EquilibriumMuscle", "Millard2012AccelerationMuscle",
+                      "Schutte1993Muscle_Deprecated", "Delp1990Muscle_Deprecated", "RigidTendonMuscle",
+                      "DeGrooteFregly2016Muscle"}
+
+
+class _Reader:
+    def __init__(self, path: Path):
+        self.path = path
+
+    def fail(self, what: str) -> ModelError:
+        return ModelError(f"{self.path.name}: {what}")
+
+    def text(self, el, tag: str, where: str, default: str | None = None) -> str:
+        child = el.find(tag)
+        if child is None or child.text is None:
+            if default is not None:
+                return default
+            raise self.fail(f"{where}: missing <{tag}>")
+        return child.text.strip()
+
+    def floats(self, el, tag: str, where: str, n: int | None = None, default: str | None = None) -> np.ndarray:
+        raw = self.text(el, tag, where, default)
+        try:
+            v = np.array([float(t) for t in raw.split()], dtype=float)
+        except ValueError:
+            raise self.fail(f"{where}: <{tag}> is not numeric: {raw[:40]!r}") from None
+        if n is not None and v.size != n:
+            raise self.fail(f"{where}: <{tag}> needs {n} numbers, got {v.size}")
+        if not np.all(np.isfinite(v)):
+            raise self.fail(f"{where}: <{tag}> has a non-finite value: {raw[:40]!r}")
+        return v
+
+    def number(self, el, tag: str, where: str, default: str | None = None) -> float:
+        return float(self.floats(el, tag, where, 1, default)[0])
+
+    def function(self, el, where: str):
+        """The single function element inside `el` (a TransformAxis or a moving-point axis)."""
+        found = [c for c in el if c.tag in _FUNCTION_TAGS or c.tag.endswith("Function") or c.tag.endswith("Spline")]
+        if not found:
+            raise self.fail(f"{where}: no function")
+        f = found[0]
+        where = f"{where} <{f.tag}>"
+        if f.tag not in _FUNCTION_TAGS:
+            raise self.fail(f"{where}: unsupported function type {f.tag}")
+        try:
+            if f.tag == "Constant":
+                return fn.Constant(self.number(f, "value", where))
+            if f.tag == "LinearFunction":
+                c = self.floats(f, "coefficients", where, 2)
+                return fn.LinearFunction(float(c[0]), float(c[1]))
+            if f.tag == "PolynomialFunction":
+                return fn.PolynomialFunction(tuple(float(c) for c in self.floats(f, "coefficients", where)))
+            if f.tag == "MultiplierFunction":
+                inner = f.find("function")
+                inner = inner if inner is not None else f
+                return fn.MultiplierFunction(self.number(f, "scale", where, "1"), self.function(inner, where))
+            x = self.floats(f, "x", where)
+            y = self.floats(f, "y", where)
+            if f.tag == "PiecewiseLinearFunction":
+                return fn.PiecewiseLinearFunction(x, y)
+            return fn.simm_spline(x, y) if f.tag == "SimmSpline" else fn.natural_cubic_spline(x, y)
+        except ModelError as e:
+            if str(e).startswith(self.path.name):
+                raise
+            raise self.fail(f"{where}: {e}") from None
+
+    def read(self) -> Model:
+        try:
+            root = SafeET.parse(self.path).getroot()
+        except FileNotFoundError:
+            raise ModelError(f"{self.path}: no such model file") from None
+        except SafeET.ParseError as e:
+            raise ModelError(f"{self.path.name}: not well-formed XML ({e})") from None
+        except Exception as e:  # defusedxml's entity refusals and the like
+            raise ModelError(f"{self.path.name}: refused ({type(e).__name__}: {e})") from None
+        model_el = root.find("Model")
+        if root.tag != "OpenSimDocument" or model_el is None:
+            raise self.fail("not an OpenSim model (<OpenSimDocument><Model> expected)")
+        version = root.get("Version", "")
+        if not version.isdigit() or int(version) < 30000:
+            raise self.fail(f"OpenSimDocument Version={version!r}: only format 30000+ (4.x files, 40000) is read")
+
+        bodies = self.bodies(model_el)
+        joints, coordinates = self.joints(model_el, bodies)
+        muscles = self.muscles(model_el, bodies, coordinates)
+        constraints = self.constraints(model_el, coordinates)
+        gravity = self.floats(model_el, "gravity", "Model", 3, "0 -9.80665 0")
+        return Model(model_el.get("name", self.path.stem), str(self.path), bodies, joints, coordinates, muscles, gravity,
+                     constraints)
+
+    def constraints(self, model_el, coordinates) -> tuple[CoordinateCoupler, ...]:
+        out = []
+        for c in model_el.findall("ConstraintSet/objects/*"):
+            where = f"<{c.tag} name={c.get('name')!r}>"
+            if c.tag != "CoordinateCouplerConstraint":
+                raise self.fail(f"ConstraintSet: {where} is not supported")
+            if self.text(c, "isEnforced", where, "true").lower() != "true":
+                continue  # OpenSim ignores a constraint that is not enforced
+            independent = self.text(c, "independent_coordinate_names", where).split()
+            dependent = self.text(c, "dependent_coordinate_name", where)
+            if len(independent) != 1:
+                raise self.fail(f"{where}: a coupler of {len(independent)} independent coordinates is not supported")
+            for name in (*independent, dependent):
+                if name not in coordinates:
+                    raise self.fail(f"{where}: unknown coordinate {name!r}")
+            if dependent == independent[0] or any(k.dependent in (dependent, independent[0]) for k in out):
+                raise self.fail(f"{where}: coordinate {dependent!r} is already constrained (chained couplers are not supported)")
+            holder = c.find("coupled_coordinates_function")
+            if holder is None:
+                raise self.fail(f"{where}: missing <coupled_coordinates_function>")
+            out.append(CoordinateCoupler(c.get("name"), dependent, independent[0], self.function(holder, where),
+                                         self.number(c, "scale_factor", where, "1")))
+        for k in out:
+            if any(k.independent == other.dependent for other in out):
+                raise self.fail(f"<CoordinateCouplerConstraint name={k.name!r}>: chained couplers are not supported")
+        return tuple(out)
+
+    def wrap_objects(self, b, body: str, where: str) -> tuple[WrapCylinder, ...]:
+        out = []
+        for w in b.findall("WrapObjectSet/objects/*"):
+            ww = f"{where} <{w.tag} name={w.get('name')!r}>"
+            if w.tag != "WrapCylinder":
+                raise self.fail(f"{where}: wrap object <{w.tag} name={w.get('name')!r}> is not supported")
+            quadrant = self.text(w, "quadrant", ww, "all").lower()
+            quadrant = "all" if quadrant == "unassigned" else quadrant
+            if quadrant not in _QUADRANTS:
+                raise self.fail(f"{ww}: <quadrant> {quadrant!r} is not one of all, +x, -x, +y, -y, +z, -z")
+            radius = self.number(w, "radius", ww, "1")
+            if radius <= 0:
+                raise self.fail(f"{ww}: <radius> must be positive, got {radius}")
+            if self.number(w, "length", ww, "1") < 0:  # as OpenSim refuses it
+                raise self.fail(f"{ww}: <length> must not be negative")
+            out.append(WrapCylinder(w.get("name"), body, radius, self.number(w, "length", ww, "1"),
+                                    "+" + quadrant if quadrant in ("x", "y", "z") else quadrant,
+                                    self.floats(w, "translation", ww, 3, "0 0 0"),
+                                    self.floats(w, "xyz_body_rotation", ww, 3, "0 0 0"),
+                                    self.text(w, "active", ww, "true").lower() == "true"))
+        return tuple(out)
+
+    def bodies(self, model_el) -> dict[str, Body]:
+        out = {}
+        ground = model_el.find("Ground/WrapObjectSet/objects")
+        if ground is not None and len(ground):
+            raise self.fail(f"Ground: wrap object <{ground[0].tag} name={ground[0].get('name')!r}> is not supported")
+        for b in model_el.findall("BodySet/objects/Body"):
+            name = b.get("name")
+            where = f"Body {name!r}"
+            wrap_objects = self.wrap_objects(b, name, where)
+            i = self.floats(b, "inertia", where, 6, "0 0 0 0 0 0")
+            inertia = np.array([[i[0], i[3], i[4]], [i[3], i[1], i[5]], [i[4], i[5], i[2]]])
+            meshes = []
+            for g in b.findall("attached_geometry/Mesh"):
+                meshes.append(Mesh(self.text(g, "mesh_file", where), tuple(self.floats(g, "scale_factors", where, 3, "1 1 1"))))
+            out[name] = Body(name, self.number(b, "mass", where), self.floats(b, "mass_center", where, 3, "0 0 0"),
+                             inertia, tuple(meshes), wrap_objects)
+        if not out:
+            raise self.fail("no <BodySet> bodies")
+        names = [w.name for b in out.values() for w in b.wrap_objects]
+        if len(set(names)) != len(names):
+            dup = next(n for n in names if names.count(n) > 1)
+            raise self.fail(f"wrap object name {dup!r} is used twice")
+        return out
+
+    def joints(self, model_el, bodies):
+        joints, coordinates = [], {}
+        for j in model_el.findall("JointSet/objects/*"):
+            name = j.get("name")
+            where = f"{j.tag} {name!r}"
+            if j.tag not in _SUPPORTED_JOINTS:
+                raise self.fail(f"{where}: joint type {j.tag} is not supported (CustomJoint, PinJoint, WeldJoint are)")
+            frames = {}
+            for fr in j.findall("frames/PhysicalOffsetFrame"):
+                frames[fr.get("name")] = (
+                    self.text(fr, "socket_parent", where).rsplit("/", 1)[-1],
+                    self.floats(fr, "translation", where, 3, "0 0 0"),
+                    self.floats(fr, "orientation", where, 3, "0 0 0"),
+                )
+
+            def frame(sock):
+                ref = self.text(j, sock, where)
+                key = ref.rsplit("/", 1)[-1]
+                if key in frames:
+                    return frames[key]
+                if key == "ground" or key in bodies:
+                    return key, np.zeros(3), np.zeros(3)
+                raise self.fail(f"{where}: <{sock}> names unknown frame {ref!r}")
+
+            parent, pt, po = frame("socket_parent_frame")
+            child, ct, co = frame("socket_child_frame")
+            if child not in bodies:
+                raise self.fail(f"{where}: child {child!r} is not a body")
+            coords = []
+            for c in j.findall("coordinates/Coordinate"):
+                cname = c.get("name")
+                cw = f"{where} Coordinate {cname!r}"
+                rng = self.floats(c, "range", cw, 2, "-1e9 1e9")
+                coords.append(cname)
+                coordinates[cname] = Coordinate(cname, self.number(c, "default_value", cw, "0"), (float(rng[0]), float(rng[1])),
+                                                self.text(c, "locked", cw, "false").lower() == "true")
+            axes = self.transform_axes(j, where, coords)
+            for ax in axes:  # a coordinate that only translates is a length, not an angle
+                if ax.coordinate and ax.name.startswith("translation"):
+                    c = coordinates[ax.coordinate]
+                    if not any(a.coordinate == c.name and a.name.startswith("rotation") for a in axes):
+                        coordinates[c.name] = Coordinate(c.name, c.default, c.range, c.locked, rotational=False)
+            joints.append(Joint(name, parent, child, pt, po, ct, co, tuple(coords), axes))
+        return _topological(joints, self), coordinates
+
+    def transform_axes(self, j, where, coords) -> tuple[TransformAxis, ...]:
+        z = np.array([0.0, 0.0, 1.0])
+        if j.tag == "WeldJoint":
+            return ()
+        if j.tag == "PinJoint":
+            if len(coords) != 1:
+                raise self.fail(f"{where}: a PinJoint needs exactly one coordinate")
+            return (TransformAxis("rotation1", coords[0], z, fn.LinearFunction(1.0, 0.0)),)
+        st = j.find("SpatialTransform")
+        if st is None:
+            raise self.fail(f"{where}: missing <SpatialTransform>")
+        axes = []
+        for ta in st.findall("TransformAxis"):
+            aname = ta.get("name")
+            aw = f"{where} TransformAxis {aname!r}"
+            cs = self.text(ta, "coordinates", aw, "").split()
+            if len(cs) > 1:
+                raise self.fail(f"{aw}: a function of {len(cs)} coordinates is not supported")
+            if cs and cs[0] not in coords:
+                raise self.fail(f"{aw}: coordinate {cs[0]!r} is not one of this joint's")
+            axis = self.floats(ta, "axis", aw, 3)
+            norm = np.linalg.norm(axis)
+            if norm == 0:
+                raise self.fail(f"{aw}: zero axis")
+            f = self.function(ta, aw)
+            if not cs and not isinstance(f, fn.Constant):
+                raise self.fail(f"{aw}: a function with no coordinate")
+            if isinstance(f, fn.Constant) and f.value == 0.0:
+                continue  # identity: skipping it changes no number and saves work on every update
+            axes.append(TransformAxis(aname, cs[0] if cs else None, axis / norm, f))
+        return tuple(axes)
+
+    def muscles(self, model_el, bodies, coordinates) -> tuple[Muscle, ...]:
+        out = []
+        forces = model_el.find("ForceSet/objects")
+        for m in list(forces) if forces is not None else []:
+            path_el = m.find("GeometryPath")
+            if path_el is None:
+                continue  # not a path actuator (e.g. a coordinate actuator): no potential to compute
+            name = m.get("name")
+            where = f"{m.tag} {name!r}"
+            if m.tag not in _SUPPORTED_MUSCLES:
+                raise self.fail(f"{where}: force type {m.tag} is not supported")
+            points = []
+            for p in path_el.findall("PathPointSet/objects/*"):
+                points.append(self.path_point(p, f"{where} {p.tag} {p.get('name')!r}", bodies, coordinates))
+            if len(points) < 2:
+                raise self.fail(f"{where}: a path needs at least two points")
+            wraps = self.path_wraps(path_el, where, bodies, len(points))
+            out.append(Muscle(
+                name,
+                self.number(m, "max_isometric_force", where),
+                self.number(m, "optimal_fiber_length", where),
+                self.number(m, "tendon_slack_length", where),
+                self.number(m, "pennation_angle_at_optimal", where, "0"),
+                tuple(points),
+                m.tag,
+                self.number(m, "KshapeActive", where, "0.45"),
+                wraps,
+                self.active_force_length(m, where) if m.tag.startswith("Millard2012") else None,
+                self.scalar_parameters(m),
+            ))
+        return tuple(out)
+
+    def path_wraps(self, path_el, where, bodies, n_points: int) -> tuple[PathWrap, ...]:
+        known = {w.name for b in bodies.values() for w in b.wrap_objects}
+        out = []
+        for w in path_el.findall("PathWrapSet/objects/*"):
+            ww = f"{where} <{w.tag} name={w.get('name')!r}>"
+            if w.tag != "PathWrap":
+                raise self.fail(f"{ww}: path wrap type {w.tag} is not supported")
+            obj = self.text(w, "wrap_object", ww)
+            if obj not in known:
+                raise self.fail(f"{ww}: unknown wrap object {obj!r}")
+            method = self.text(w, "method", ww, "hybrid").lower()
+            if method not in _WRAP_METHODS:
+                raise self.fail(f"{ww}: <method> {method!r} is not one of hybrid, midpoint, axial")
+            rng = self.floats(w, "range", ww, 2, "-1 -1")
+            if np.any(rng != np.round(rng)):
+                raise self.fail(f"{ww}: <range> must be two integers, got {rng.tolist()}")
+            lo, hi = (int(r) - 1 if r >= 1 else d for r, d in zip(rng, (0, n_points - 1)))
+            if not 0 <= lo <= hi < n_points:  # 1-based; below 1 means the path's first / last point
+                raise self.fail(f"{ww}: <range> {int(rng[0])} {int(rng[1])} is outside the path's {n_points} points")
+            out.append(PathWrap(obj, method, (int(rng[0]), int(rng[1]))))
+        return tuple(out)
+
+    def active_force_length(self, m, where) -> ActiveForceLength:
+        curve = m.find("ActiveForceLengthCurve")
+        if curve is None:
+            return ActiveForceLength()
+        d = ActiveForceLength()
+        cw = f"{where} <ActiveForceLengthCurve>"
+        return ActiveForceLength(*(self.number(curve, k, cw, repr(getattr(d, k))) for k in ActiveForceLength.__dataclass_fields__))
+
+    @staticmethod
+    def scalar_parameters(m) -> tuple[tuple[str, float], ...]:
+        out = []
+
+        def visit(el, prefix):
+            for c in el:
+                if c.tag in ("GeometryPath", "Appearance"):
+                    continue
+                if len(c):
+                    visit(c, f"{prefix}{c.tag}.")
+                    continue
+                try:
+                    out.append((prefix + c.tag, float((c.text or "").strip())))
+                except ValueError:
+                    if (c.text or "").strip().lower() in ("true", "false"):
+                        out.append((prefix + c.tag, float(c.text.strip().lower() == "true")))
+        visit(m, "")
+        return tuple(out)
+
+    def path_point(self, p, where, bodies, coordinates) -> PathPoint:
+        if p.tag not in _SUPPORTED_POINTS:
+            raise self.fail(f"{where}: path point type {p.tag} is not supported")
+        body = self.text(p, "socket_parent_frame", where).rsplit("/", 1)[-1]
+        if body not in bodies:
+            raise self.fail(f"{where}: unknown body {body!r}")
+
+        def coordinate(tag):
+            ref = self.text(p, tag, where).rsplit("/", 1)[-1]
+            if ref not in coordinates:
+                raise self.fail(f"{where}: <{tag}> names unknown coordinate {ref!r}")
+            return ref
+
+        if p.tag == "PathPoint":
+            return PathPoint(p.get("name"), body, self.floats(p, "location", where, 3))
+        if p.tag == "ConditionalPathPoint":
+            rng = self.floats(p, "range", where, 2)
+            return PathPoint(p.get("name"), body, self.floats(p, "location", where, 3),
+                             condition=(coordinate("socket_coordinate"), float(rng[0]), float(rng[1])))
+        moving = []
+        for axis in "xyz":  # OpenSim requires all three sockets, even for a constant axis
+            loc = p.find(f"{axis}_location")
+            if loc is None:
+                raise self.fail(f"{where}: missing <{axis}_location>")
+            moving.append((coordinate(f"socket_{axis}_coordinate"), self.function(loc, f"{where} <{axis}_location>")))
+        if len({c for c, _ in moving}) != 1:  # as OpenSim's MovingPathPoint demands
+            raise self.fail(f"{where}: x, y and z must follow the same coordinate")
+        location = np.array([f(np.array(coordinates[c].default)) for c, f in moving], dtype=float)
+        return PathPoint(p.get("name"), body, location, moving=tuple(moving))
+
+
+def _topological(joints: list[Joint], reader: _Reader) -> tuple[Joint, ...]:
+    placed, order, pending = {"ground"}, [], list(joints)
+    while pending:
+        ready = [j for j in pending if j.parent in placed]
+        if not ready:
+            raise reader.fail(f"joint {pending[0].name!r}: parent {pending[0].parent!r} is never placed (a loop or a missing joint)")
+        for j in ready:
+            if j.child in placed:
+                raise reader.fail(f"joint {j.name!r}: body {j.child!r} has two parent joints")
+            placed.add(j.child)
+            order.append(j)
+            pending.remove(j)
+    return tuple(order)
+
+
+def read_osim(path: str | Path) -> Model:
+    """Parse an OpenSim 4.x model file."""
+    return validate(_Reader(Path(path)).read())

@@ -1,0 +1,1 @@
+"""OpenSim's cylinder wrapping: one and two cylinders, spirals, the wrap rounds (numba)."""

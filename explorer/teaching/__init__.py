@@ -1,0 +1,1 @@
+"""Teaching IAA: lessons, the classroom hub (presenter and followers), predict-then-reveal."""
