@@ -6,7 +6,7 @@ finish within `seconds` or is killed: a file crafted to be slow or memory-hungry
 nothing that lasts. The model (holding the uploaded bytes, for the 3D check's OpenSim), its meshes (read while the folder exists, each confined to it or the
 bundled geometry, see explorer.osim.meshes) and the notes on what was skipped come back; the folder is
 removed as soon as the child is done. Identical uploads share one result: an LRU cache keyed by the
-content's SHA-256, bounded in entries.
+content's SHA-256, bounded in entries (a hit comes back under the name it was uploaded with this time).
 """
 
 from __future__ import annotations
@@ -142,8 +142,8 @@ def read_model_upload(name: str, data: bytes, *, max_bytes: int = MAX_BYTES, sec
     name = _checked(name, data, max_bytes, (".osim",))
     digest = hashlib.sha256(data).hexdigest()
     hit = cache.get(digest) if cache is not None else None
-    if hit is not None:
-        return hit
+    if hit is not None:  # the same content, under the name this upload was given (not the first one's)
+        return hit if hit.name == name else replace(hit, name=name)
     model, meshes, notes = run_reader(_model_job, name, data, seconds, ModelError)
     model = replace(model, source=f"upload/{digest[:16]}/{name}", osim_bytes=data)  # the same bytes, not a copy
     up = Upload(name, digest, model, meshes, tuple(notes), data)

@@ -94,7 +94,9 @@ def test_identical_uploads_share_one_result(tmpdir_watch):
     data = osim_bytes()
     first = read_model_upload("a.osim", data, cache=cache)
     again = [read_model_upload(f"copy{k}.osim", data, cache=cache) for k in range(5)]
-    assert all(u is first for u in again)
+    assert all(u.model is first.model and u.meshes is first.meshes for u in again)  # read once, shared
+    assert [u.name for u in again] == [f"copy{k}.osim" for k in range(5)]  # each under the name it was given
+    assert read_model_upload("a.osim", data, cache=cache) is first
     assert len(cache) == 1
 
 

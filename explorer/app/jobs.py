@@ -1,4 +1,5 @@
-"""Small concurrency helpers for the panels: failures shown once in the tab, slow redraws coalesced."""
+"""Small concurrency helpers for the panels: failures shown once in the tab, slow redraws coalesced (uploads:
+upload_answers)."""
 
 from __future__ import annotations
 
@@ -6,7 +7,6 @@ import logging
 import threading
 import time
 import traceback
-from concurrent.futures import ThreadPoolExecutor
 
 from explorer.app.budget import BUDGET, Cancelled
 
@@ -103,32 +103,3 @@ def in_background(client, button, title: str, detail: str, what: str, fn, report
 
     button.disabled = True
     threading.Thread(target=job, daemon=True).start()
-
-
-_uploads = ThreadPoolExecutor(max_workers=2, thread_name_prefix="upload")  # explorer.uploads runs 2 readers at once
-_queued: dict = {}  # owner -> number of its uploads waiting or being read
-_queued_lock = threading.Lock()
-MAX_QUEUED_PER_TAB = 4
-
-
-def upload_job(owner, what: str, fn, *args, report):
-    """Read an upload on the upload workers, never on viser's callback threads (which every tab's slider
-    messages need): a classroom of hostile files then delays only other uploads. A tab may have at most
-    MAX_QUEUED_PER_TAB uploads waiting; more are refused at once."""
-    with _queued_lock:
-        if _queued.get(owner, 0) >= MAX_QUEUED_PER_TAB:
-            raise RuntimeError(f"still reading this tab's previous uploads; {what} not started")
-        _queued[owner] = _queued.get(owner, 0) + 1
-
-    def job():
-        try:
-            fn(*args)
-        except Exception as e:  # noqa: BLE001
-            report(what, e)
-        finally:
-            with _queued_lock:
-                _queued[owner] -= 1
-                if not _queued[owner]:
-                    del _queued[owner]
-
-    _uploads.submit(job)

@@ -45,7 +45,7 @@ PRESETS = {
 DEFAULT = PRESETS["Initial (paper)"]
 DEFAULT_QUANTITY = "Support potential"
 EVENTS = ("view", "posture", "model", "options", "grid", "trial", "frame", "strength", "quantity", "selected",
-          "display", "lesson", "caption", "hidden")
+          "display", "lesson", "caption", "hidden", "draft", "camera")
 
 
 @dataclass(frozen=True)

@@ -45,7 +45,7 @@ class Tab:
         self.state = s = TabState(caches, model, run=run, timing=timing, report=self.report)
         res = s.view.result
         self.scene = Scene(client, meshes_for(s.cache, res.bodies), len(sagittal_muscles(res)[0]))
-        s.subscribe("model", self._on_model)  # before the panels: they draw on the new scene nodes
+        s.subscribe("model", self._on_model)  # the camera framing (the 3D view panel rebuilds the scene)
         s.subscribe("view", lambda _: BUDGET.moving(id(s)))  # the redraw budget paces while many tabs move
         gui = client.gui
         gui.configure_theme(control_width="large", show_share_button=False)
@@ -63,7 +63,7 @@ class Tab:
                        ExportPanel(gui, s, r, client, exports_dir),
                        JointAccelerationsPanel(gui, s, r, self.scene)]
         how = HowComputedPanel(gui, s, r, client)
-        self.panels += [how, LessonsPanel(gui, s, r, caption)]
+        self.panels += [how, LessonsPanel(gui, s, r, caption, client)]
         self.classroom = classroom
         if lesson is not None:
             r.guard("Lesson", s.load_lesson, lesson)
@@ -91,9 +91,8 @@ class Tab:
         self.scene.frame(lo, hi)
 
     def _on_model(self, _model):
-        s = self.state
-        res = s.evaluate_many([[s.theta0, *s.posture]], paths=True)
-        self.scene.set_model(meshes_for(s.cache, res.bodies), len(sagittal_muscles(res)[0]))
+        # the scene's nodes are rebuilt by the 3D view panel, on the thread that draws the views (a rebuild
+        # here, on the thread that changed the model, raced them)
         self.report.guard("Camera framing", self.frame)
 
     def close(self):

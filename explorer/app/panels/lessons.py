@@ -8,6 +8,8 @@ from pathlib import Path
 
 from explorer.teaching import lessons
 
+from explorer.app.upload_answers import answer_uploads
+
 NONE = "(choose a lesson)"
 
 
@@ -29,16 +31,16 @@ def _titles(files) -> tuple:
 
 
 class LessonsPanel:
-    def __init__(self, gui, state, report, caption):
+    def __init__(self, gui, state, report, caption, client):
         self.state, self.report = state, report
         self.bundled = bundled_titles()
         self.caption = caption  # a markdown handle near the top of the panel
-        with gui.add_folder("Lessons", expand_by_default=False):
+        with gui.add_folder("Lessons", expand_by_default=False) as self.folder:  # the lesson writer goes in it too
             self.choice = gui.add_dropdown("Lesson", (NONE, *self.bundled), initial_value=NONE)
             self.load = gui.add_button("Load lesson")
             self.load.on_click(lambda _: report.guard("Lesson", self._load_bundled))
             self.upload = gui.add_upload_button("Upload a lesson (.yaml/.json)", mime_type=".yaml,.yml,.json")
-            self.upload.on_upload(lambda e: report.guard("Lesson upload", self._on_upload, e))
+            answer_uploads(self.upload, state, client, "Lesson", self._on_upload)
             self.steps = gui.add_button_group("Step", ("Back", "Next"))
             self.steps.on_click(lambda e: report.guard("Lesson step", state.lesson_step, -1 if e.target.value == "Back" else 1))
             self.where = gui.add_markdown("No lesson loaded. The format: docs/lessons.md.")
@@ -51,10 +53,10 @@ class LessonsPanel:
             raise ValueError("choose a lesson first")
         self.state.load_lesson(lessons.read_lesson(path))
 
-    def _on_upload(self, e):
-        f = e.target.value
-        name = Path(str(f.name)).name[:80] or "upload.yaml"
+    def _on_upload(self, f):
+        name = Path(str(f.name).replace("\\", "/")).name[:80] or "upload.yaml"
         self.state.load_lesson(lessons.loads(f.content, name, json_only=name.lower().endswith(".json")))
+        return f"{len(self.state.lesson.lesson.steps)} steps"
 
     def _on_lesson(self, cursor):
         text = "No lesson loaded." if cursor is None else (

@@ -9,16 +9,18 @@ import explorer
 from explorer import uploads
 from explorer.dynamics.contact import PIVOT_NAMES
 
-from explorer.app.jobs import upload_job
+from explorer.app.upload_answers import answer_uploads
 
 log = logging.getLogger("explorer.app")
 MODELS = {"gait2354 (default)": "gait2354", "gait2392": "gait2392", "LaiUhlrich2022 (OpenCap)": "LaiUhlrich2022"}
 PIVOT_LABELS = {k: f"{k} ({v})" for k, v in PIVOT_NAMES.items()}
 
 
-def model_info(model, missing=()) -> str:
+def model_info(model, missing=(), file_name=None) -> str:
+    """The model's line; `file_name`: the name it was uploaded under (identical uploads share one Model)."""
     n = len(explorer.right_side_muscles(model))
-    txt = f"Model **{Path(model.source).stem}** ({model.name}, {n} right-side muscles), from `{Path(model.source).name}`."
+    name = file_name or Path(model.source).name
+    txt = f"Model **{Path(name).stem}** ({model.name}, {n} right-side muscles), from `{name}`."
     if missing:
         txt += f" No bone meshes for {', '.join(missing)}: drawn without them."
     return txt + " Sum muscle groups: capacities are summed over a group, potentials averaged (per newton)."
@@ -28,13 +30,14 @@ class ModelPanel:
     def __init__(self, gui, state, report, client):
         self.state, self.report, self.client = state, report, client
         self.models = {}  # label -> Model (uploaded, or given with --model)
+        self.names = {}  # label -> the file name it was uploaded under
         self._silent = False
+        self._named = (None, None)  # (model, the file name it was uploaded under), for the info line
         with gui.add_folder("Model & groups", expand_by_default=False):
             self.pick = gui.add_dropdown("Model", tuple(MODELS), initial_value=self._initial_label())
             self.pick.on_update(lambda _: self._silent or report.guard("Model", self._on_pick))
             self.upload = gui.add_upload_button("Upload .osim", mime_type=".osim")
-            self.upload.on_upload(lambda e: report.guard("Model upload", upload_job, state, "Model upload",
-                                                         self._on_upload, e.target.value, report=report))
+            answer_uploads(self.upload, state, client, "Model", self._on_upload)
             self.sum_groups = gui.add_checkbox("Sum muscle groups", False)
             self.sum_groups.on_update(lambda _: report.guard("Groups", state.set_display, self.sum_groups.value))
             self.info = gui.add_markdown(model_info(state.model))
@@ -61,27 +64,36 @@ class ModelPanel:
     def _on_pick(self):
         label = self.pick.value
         model = self.models[label] if label in self.models else explorer.load_model(MODELS[label])
+        name = self.names.get(label)
         if model is not self.state.model:
+            self._named = (model, name)
             self.state.set_model(model)
+        elif name != self._named[1]:  # the same content uploaded under another name
+            self._named = (model, name)
+            self._show_info(model)
 
     def _on_upload(self, f):
-        """Read by explorer.uploads (size and time limits, a child process, no file left behind; one Model per
-        content), on the upload workers (see jobs.upload_job), never on the event loop."""
+        """Read by explorer.app.uploads (size and time limits, a child process, no file left behind; one Model per
+        content), on the upload workers, never on the event loop; answered by app/upload_answers: the line
+        returned here, or the refusal raised (also shown in the panel)."""
         if self.state.closed:
-            return
+            return None
+        name = uploads.safe_name(f.name) if str(f.name).lower().endswith(".osim") else f.name
+        before = self._named
         try:
             up = uploads.read_model_upload(f.name, f.content)
             model = up.model
+            self._named = (model, up.name)
             self.state.set_model(model)  # evaluates once first: a model that cannot be evaluated is refused
         except (explorer.ModelError, explorer.InputError) as err:
             msg = str(err).splitlines()[0] if str(err) else type(err).__name__
-            log.info("model upload %s rejected: %s", f.name, msg)
-            self.client.add_notification("Model not loaded", msg, color="red", auto_close_seconds=12.0)
-            self.info.content = (f"**{f.name} was not loaded:** {msg}\n\n"
-                                 f"Still using **{Path(self.state.model.source).stem}**.")
-            return
+            log.info("model upload %s rejected: %s", name, msg)
+            self._named = before
+            still = before[1] if before[0] is self.state.model and before[1] else self.state.model.source
+            self.info.content = f"**{name} was not loaded:** {msg}\n\nStill using **{Path(still).stem}**."
+            raise
         label = f"{Path(up.name).stem} (uploaded)"
-        self.models[label] = model
+        self.models[label], self.names[label] = model, up.name
         self._silent = True
         try:
             if label not in self.pick.options:
@@ -90,11 +102,17 @@ class ModelPanel:
         finally:
             self._silent = False
         skipped = f"; {len(up.notes)} mesh(es) skipped: {up.notes[0]}" if up.notes else ""
-        self.client.add_notification("Model loaded", f"{up.name}: {len(model.muscles)} muscles{skipped}",
-                                     auto_close_seconds=6.0)
+        return f"{len(model.muscles)} muscles{skipped}"
 
     def _show_info(self, model):
         from explorer.app.view_geometry import meshes_for
 
-        meshes = meshes_for(self.state.cache, self.state.view.result.bodies)
-        self.info.content = model_info(model, [b for b, m in meshes.items() if m is None])
+        s = self.state
+        if model is not s.model:
+            return  # changed again meanwhile: that change shows its own
+        # the bodies drawn for this model (the tab's view may still be the previous model's)
+        bodies = s.evaluate_many([[s.theta0, *s.posture]]).bodies
+        meshes = meshes_for(s.cache, bodies)
+        named, name = self._named
+        self.info.content = model_info(model, [b for b, m in meshes.items() if m is None],
+                                       name if named is model else None)

@@ -17,7 +17,7 @@ from explorer.trials import trial as trials
 from explorer import uploads
 
 from explorer.app import gui_images
-from explorer.app.jobs import upload_job
+from explorer.app.upload_answers import answer_uploads
 from explorer.figures.trial_figures import CURVE_CHOICES, curve_members, figure4, frame_phase, repetitions_note, spread_image
 
 # Recordings to overlay: label -> bundled file (the same movement, measured other ways).
@@ -76,17 +76,14 @@ class TrialPanel:
             self.overlay = gui.add_dropdown("Overlay recording", tuple(OVERLAYS), initial_value="none")
             self.overlay.on_update(lambda _: report.guard("Overlay", self._pick_overlay))
             self.upload_overlay = gui.add_upload_button("Overlay a recording (.mot/.sto/.csv)", mime_type=".mot,.sto,.csv")
-            self.upload_overlay.on_upload(lambda e: report.guard(
-                "Overlay upload", upload_job, state, "Overlay upload", self._on_overlay_upload, e.target.value,
-                report=report))
+            answer_uploads(self.upload_overlay, state, client, "Overlay", self._on_overlay_upload)
             self.spread = gui.add_image(np.full((60, 320, 3), 255, np.uint8), format="png")
             self.spread_note = gui.add_markdown("")
             self.upload = gui.add_upload_button("Load trial (.mot/.sto/.csv)", mime_type=".mot,.sto,.csv")
-            self.upload.on_upload(lambda e: report.guard("Trial upload", upload_job, state, "Trial upload",
-                                                         self._on_upload, e.target.value, report=report))
+            answer_uploads(self.upload, state, client, "Trial", self._on_upload)
             self.upload_grf = gui.add_upload_button("Stance from GRF (.mot)", mime_type=".mot,.sto")
-            self.upload_grf.on_upload(lambda e: report.guard("GRF upload", upload_job, state, "GRF upload",
-                                                             self._on_grf, e.target.value, report=report))
+            answer_uploads(self.upload_grf, state, client, "GRF", self._on_grf, loaded="Stance marked",
+                           refused="Stance not marked")
             self.real = gui.add_button("Bundled sit-to-stand (motion capture)")
             self.real.on_click(lambda _: report.guard("Trial", self.load, trials.DEFAULT_TRIAL, None, True))
             self.synthetic = gui.add_button("Bundled synthetic trial")
@@ -117,8 +114,7 @@ class TrialPanel:
 
     def _on_upload(self, f):
         self.show_trial(uploads.read_trial_upload(f.name, f.content, self.state.model))  # no file stays behind
-        self.client.add_notification("Trial loaded", f"{f.name}: {len(self.state.trial.time)} frames",
-                                     auto_close_seconds=4.0)
+        return f"{len(self.state.trial.time)} frames"
 
     def _on_grf(self, f):
         t = self.state.trial
@@ -126,8 +122,7 @@ class TrialPanel:
             raise ValueError("load a trial first")
         marked = uploads.read_stance_upload(f.name, f.content, t.time)
         self.show_trial(replace(t, marked=marked, marked_label="stance"))
-        self.client.add_notification("Stance marked", f"{int(self.state.trial.marked.sum())} frames with the right "
-                                     f"foot on the ground", auto_close_seconds=4.0)
+        return f"{int(self.state.trial.marked.sum())} frames with the right foot on the ground"
 
     def _render(self):
         s = self.state
@@ -203,7 +198,9 @@ class TrialPanel:
             trials.TRIALS_DIR / name, model=self.state.model, bundled_as_written=True))
 
     def _on_overlay_upload(self, f):
-        self._set_overlay(uploads.read_trial_upload(f.name, f.content, self.state.model))  # no file stays behind
+        t = uploads.read_trial_upload(f.name, f.content, self.state.model)  # no file stays behind
+        self._set_overlay(t)
+        return f"{len(t.time)} frames overlaid"
 
     def _show_marker(self):
         t, r = self.state.trial, self.raster

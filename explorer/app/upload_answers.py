@@ -1,0 +1,156 @@
+"""Every upload answered: each file a tab uploads (model, trial, GRF, lesson, session) gets exactly one
+answer in that tab, a notification naming the file as the user named it: loaded, refused with the
+reason, or busy.
+
+A tab's uploads are read one at a time, in arrival order, on two upload workers shared by every tab
+(never on viser's callback threads, which every tab's slider messages need): a classroom of hostile
+files delays only other uploads, and one tab never changes its model from two threads at once. While
+BUSY_AFTER of a tab's uploads are waiting or being read, a further one is answered at once:
+"busy: N uploads of this tab are still being read, try again".
+
+viser sets an upload button's value and then hands its callback an event that only points at the
+button: by the time the callback reads the value, the next upload may have replaced it (uploads sent
+back to back were answered under another file's name, or twice, and some never). `capture` keeps every
+file as viser sets it, so each callback takes its own.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+import weakref
+from collections import deque
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import PurePosixPath
+
+log = logging.getLogger("explorer.app")
+BUSY_AFTER = 4  # uploads of one tab waiting or being read; more are answered "busy" at once
+_workers = ThreadPoolExecutor(max_workers=2, thread_name_prefix="upload")  # app/uploads reads 2 at once
+_classes: dict = {}
+_tabs: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()  # tab state -> its Uploads
+_tabs_lock = threading.Lock()
+
+
+def answer_uploads(button, state, client, kind: str, read, loaded: str | None = None, refused: str | None = None):
+    """Answer every file uploaded through `button` of the tab whose state is `state` (see Uploads.button): the
+    tab's uploads of every button share one queue."""
+    with _tabs_lock:
+        u = _tabs.get(state)
+        if u is None:
+            ref = weakref.ref(state)  # the queue must not keep the tab's state alive (a weak key's value)
+            u = _tabs[state] = Uploads(client, closed=lambda: ref() is None or bool(getattr(ref(), "closed", False)))
+    u.button(button, kind, read, loaded, refused)
+    return u
+
+
+class Refused(Exception):
+    """An upload refused for a reason the user can act on (the message: one line, without the file name)."""
+
+
+def file_name(f) -> str:
+    """The file's own name as the user gave it (folders dropped), for the answer."""
+    name = PurePosixPath(str(getattr(f, "name", "") or "").replace("\\", "/")).name
+    return name[:120] or "(no name)"
+
+
+def capture(button):
+    """A function giving, once each, the files viser set on `button` (oldest first); see the module doc.
+    Falls back to the button's current value where viser's handle is not as expected."""
+    impl = getattr(button, "_impl", None)
+    files: deque = deque()
+    try:
+        cls = type(impl)
+        sub = _classes.get(cls)
+        if sub is None:
+            sub = _classes[cls] = type(f"Captured{cls.__name__}", (cls,), {"value": property(_get, _put)})
+        impl.__dict__["_captured"] = files
+        impl.__class__ = sub
+    except (TypeError, AttributeError):
+        return lambda: button.value
+    return lambda: files.popleft() if files else button.value
+
+
+def _get(self):
+    return self.__dict__["value"]
+
+
+def _put(self, v):
+    self.__dict__["value"] = v
+    if v is not None and hasattr(v, "content"):
+        self.__dict__["_captured"].append(v)
+
+
+class Uploads:
+    """One tab's uploads: its queue and its answers (`client.add_notification`)."""
+
+    def __init__(self, client, closed=lambda: False):
+        self.client, self.closed = client, closed
+        self._lock = threading.Lock()
+        self._queue: deque = deque()
+        self._running = False  # a worker has (or is about to have) this tab's next upload
+        self._reading = 0  # 1 while one of them is being read
+
+    def button(self, button, kind: str, read, loaded: str | None = None, refused: str | None = None):
+        """Answer every file uploaded through `button`: `read(file)` takes it into the tab and returns the
+        rest of the "loaded" line (e.g. "54 muscles"); it raises explorer.InputError / ModelError / Refused
+        (or ValueError) to refuse it. Titles: `loaded` ("<kind> loaded"), `refused` ("<kind> not loaded")."""
+        take = capture(button)
+        titles = (loaded or f"{kind} loaded", refused or f"{kind} not loaded")
+        button.on_upload(lambda _event: self.arrived(take(), read, titles))
+
+    def pending(self) -> int:
+        """This tab's uploads waiting or being read."""
+        with self._lock:
+            return len(self._queue) + self._reading
+
+    def arrived(self, f, read, titles):
+        name = file_name(f)
+        with self._lock:
+            n = len(self._queue) + self._reading
+            if n < BUSY_AFTER:
+                self._queue.append((f, name, read, titles))
+                start, self._running = not self._running, True
+        if n >= BUSY_AFTER:
+            log.info("upload %s: busy (%d of this tab's uploads being read)", name, n)
+            return self._answer(titles[1], f"{name}: busy: {n} uploads of this tab are still being read, "
+                                           "try again", "yellow")
+        if start:
+            _workers.submit(self._next)
+
+    def _next(self):
+        """Read the oldest waiting upload; then queue the next one behind the other tabs' (no tab holds a worker)."""
+        with self._lock:
+            f, name, read, titles = self._queue.popleft()
+            self._reading = 1
+        try:
+            self._read(f, name, read, titles)
+        finally:
+            with self._lock:
+                self._reading = 0
+                more = self._running = bool(self._queue)
+            if more:
+                _workers.submit(self._next)
+
+    def _read(self, f, name, read, titles):
+        if self.closed():
+            return
+        from explorer.errors import InputError, ModelError
+
+        try:
+            detail = read(f)
+        except (InputError, ModelError, Refused, ValueError) as e:
+            msg = str(e).splitlines()[0] if str(e) else type(e).__name__
+            log.info("upload %s refused: %s", name, msg)
+            return self._answer(titles[1], msg if msg.startswith(name) else f"{name}: {msg}", "red")
+        except Exception as e:  # noqa: BLE001 - a bug: logged with its traceback, and the tab still told
+            log.exception("upload %s: reading failed", name)
+            return self._answer(titles[1], f"{name}: not read ({type(e).__name__}: {str(e)[:120]})", "red")
+        self._answer(titles[0], f"{name}: {detail}" if detail else name, None)
+
+    def _answer(self, title, body, color):
+        if self.closed():
+            return
+        try:
+            self.client.add_notification(title, body.replace("\n", " "), color=color, auto_close_seconds=10.0)
+        except Exception:  # noqa: BLE001 - the tab went away meanwhile
+            log.info("upload answer not delivered: %s", body)
