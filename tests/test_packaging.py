@@ -6,7 +6,7 @@ import explorer
 from explorer.osim.loading import ASSETS, BUNDLED, bundled_osim
 from explorer.trials.trial import DEFAULT_TRIAL, SYNTHETIC_TRIAL
 
-from .conftest import ROOT
+from tests.support import ROOT
 
 
 def test_every_package_directory_is_listed_in_pyproject():

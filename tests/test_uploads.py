@@ -128,13 +128,14 @@ def test_trial_and_stance_uploads(tmpdir_watch):
         read_trial_upload("x.txt", b"")
 
 
+@pytest.mark.opensim
 def test_uploaded_model_can_be_3d_checked_and_leaves_no_file(tmpdir_watch, gait2354):
     """The upload's file is gone once read; the 3D check writes the kept bytes out just for OpenSim to read."""
     from dataclasses import replace
 
     from explorer.analyses import check3d as opensim3d
 
-    from .conftest import opensim_or_skip
+    from tests.support import opensim_or_skip
 
     opensim_or_skip()
     data = osim_bytes()

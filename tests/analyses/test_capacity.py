@@ -12,12 +12,13 @@ from explorer.errors import InputError
 from explorer.osim.loading import ASSETS
 from explorer.osim.model import ActiveForceLength
 
-from .conftest import opensim_or_skip, random_postures
+from tests.support import opensim_or_skip, random_postures
 
 LAI_OSIM = ASSETS / "osim" / "LaiUhlrich2022.osim"
 CURVES = [ActiveForceLength(), ActiveForceLength(0.25, 0.77, 1.9, 0.75, 0.0), ActiveForceLength(0.5, 0.8, 1.6, 0.5, 0.05)]
 
 
+@pytest.mark.opensim
 @pytest.mark.parametrize("params", CURVES)
 def test_millard_curve_equals_opensims(params):
     osim = opensim_or_skip()
@@ -42,6 +43,7 @@ def test_millard_curve_shape():
     assert grid.shape == (20, 100, 1) and np.array_equal(grid.reshape(-1), y[:2000])
 
 
+@pytest.mark.opensim
 def test_millard_fibre_state_equals_opensims_rigid_tendon_muscles():
     """LaiUhlrich2022's Millard muscles with OpenSim's rigid tendon: from OpenSim's own path length,
     our fibre length, pennation and f_L equal the muscle's."""
@@ -71,7 +73,7 @@ def test_millard_fibre_state_equals_opensims_rigid_tendon_muscles():
 
 def test_capacity_on_laiuhlrich():
     """Capacity works on LaiUhlrich2022's Millard muscles: along the potentials, scaled by group."""
-    from .conftest import random_postures
+    from tests.support import random_postures
 
     model = explorer.load_model("LaiUhlrich2022")
     res = explorer.evaluate(model, random_postures(6, seed=9))
@@ -86,9 +88,10 @@ def test_capacity_on_laiuhlrich():
     assert np.all(np.sign(c[:, 1])[nonzero] == np.sign(res.support)[nonzero])
 
 
+@pytest.mark.opensim
 def test_fibre_state_and_force_length_against_opensim(gait2354):
     osim = opensim_or_skip()
-    from .conftest import bundled_osim
+    from tests.support import bundled_osim
 
     m = osim.Model(str(bundled_osim("gait2354")))
     state = m.initSystem()

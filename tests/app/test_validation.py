@@ -11,11 +11,11 @@ from types import SimpleNamespace
 
 import pytest
 
-from tests.viser_ws import run_isolated
+from tests.support.viser_ws import run_isolated
 
 from explorer.app.validation import problem
 
-ROOT = Path(__file__).resolve().parents[1]
+from tests.support import free_port, ROOT
 NAN, INF = float("nan"), float("inf")
 
 
@@ -45,9 +45,7 @@ def test_problem_choices_flags_texts_tuples():
 @pytest.fixture(scope="module")
 def server(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("validation")
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        port = s.getsockname()[1]
+    port = free_port()
     p = subprocess.Popen([sys.executable, str(ROOT / "launch.py"), "--port", str(port), "--exports", str(tmp / "ex"),
                           "--log-level", "WARNING"], cwd=tmp, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                          text=True)
@@ -66,7 +64,7 @@ def server(tmp_path_factory):
 def test_bad_slider_values_are_refused_and_the_posture_stays(server):
     import viser
 
-    from tests.viser_ws import ViserClient
+    from tests.support.viser_ws import ViserClient
 
     async def run():
         c = ViserClient(server, viser.__version__)
@@ -104,7 +102,7 @@ def test_bad_slider_values_are_refused_and_the_posture_stays(server):
 def test_oversized_upload_is_refused_before_buffering(server):
     import viser
 
-    from tests.viser_ws import ViserClient
+    from tests.support.viser_ws import ViserClient
 
     async def run():
         c = ViserClient(server, viser.__version__)

@@ -9,7 +9,7 @@ from explorer.paths import kinematics
 from explorer.paths import muscles
 from explorer.dynamics.evaluation import right_side_muscles
 
-from .conftest import REFERENCE, opensim_or_skip, random_postures, bundled_osim
+from tests.support import REFERENCE, opensim_or_skip, random_postures, bundled_osim
 
 TOL = 1e-6  # m: the bar; the measured agreement is ~1e-15
 
@@ -55,6 +55,7 @@ def test_reference_covers_beyond_table1_and_moving_points():
     assert len(set(counts.tolist())) > 1  # the conditional point switches on and off
 
 
+@pytest.mark.opensim
 @pytest.mark.parametrize("name", ["gait2354", "gait2392"])
 def test_live_opensim_at_new_postures(name):
     osim = opensim_or_skip()
@@ -82,6 +83,7 @@ def test_live_opensim_at_new_postures(name):
     assert worst_len < TOL and worst_arm < TOL and worst_origin < 1e-9
 
 
+@pytest.mark.opensim
 def test_live_opensim_functions():
     osim = opensim_or_skip()
     from explorer.osim import functions as fn

@@ -7,7 +7,7 @@ import pytest
 import explorer
 from explorer.errors import InputError
 
-from .conftest import REFERENCE, opensim_or_skip
+from tests.support import REFERENCE, opensim_or_skip
 
 TOL = 1e-6  # m: the issue's bar (measured: ~1e-14, the gastrocnemii included)
 LAI = explorer.osim.loading.ASSETS / "osim" / "LaiUhlrich2022.osim"
@@ -120,6 +120,7 @@ def test_gait_models_take_no_wrapping_stage(gait2354, gait2392):
         assert muscles.path_set(sk, [m.name for m in model.muscles]).wraps == ()
 
 
+@pytest.mark.opensim
 def test_live_opensim_lai_uhlrich_2022():
     osim = opensim_or_skip()
     lai = explorer.read_osim(LAI)
@@ -158,7 +159,7 @@ def test_live_opensim_lai_uhlrich_2022():
 def _synthetic_wrapped(quadrant: str, two: bool) -> str:
     """The synthetic model (conditional and moving points, offset frames) with its path wrapping a
     cylinder on `lower`, and with `two`, a second on `upper` over points 2..4 only."""
-    from .synthetic import model_xml
+    from tests.support.synthetic import model_xml
 
     def cylinder(name, t, rot, r):
         return (f"<WrapCylinder name=\"{name}\"><xyz_body_rotation>{rot}</xyz_body_rotation><translation>{t}</translation>"
@@ -174,6 +175,7 @@ def _synthetic_wrapped(quadrant: str, two: bool) -> str:
                      + cylinder("c2", "0.03 -0.38 0", "0.1 -0.4 0.2", 0.025) + "</objects></WrapObjectSet>")
 
 
+@pytest.mark.opensim
 @pytest.mark.parametrize("quadrant", ["all", "+x", "-x", "y", "-y", "+z", "-z"])
 def test_live_opensim_every_quadrant_one_and_two_cylinders(tmp_path, quadrant):
     osim = opensim_or_skip()

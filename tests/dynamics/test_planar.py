@@ -8,8 +8,8 @@ import pytest
 import explorer
 from explorer.osim.loading import ASSETS
 
-from .conftest import opensim_or_skip, random_postures
-from .test_dynamics import _chain_positions, _rigid_hat
+from tests.support import opensim_or_skip, random_postures
+from tests.dynamics.test_dynamics import _chain_positions, _rigid_hat
 
 
 @pytest.fixture(scope="module")
@@ -30,6 +30,7 @@ def test_links_carry_the_models_bodies(lai, lai_res):
     assert np.allclose(lai_res.planar.link_mass, expected) and arms > 6
 
 
+@pytest.mark.opensim
 def test_joint_centres_are_opensims_joint_frames(lai, lai_res):
     """A, K, H sit where OpenSim puts the ankle, walker-knee and hip child frames."""
     osim = opensim_or_skip()

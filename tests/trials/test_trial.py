@@ -17,7 +17,7 @@ from explorer.trials import figure4 as f4
 from explorer.errors import InputError
 from explorer.trials.trial import TRIALS_DIR
 
-from .conftest import ROOT
+from tests.support import ROOT
 
 WALK = TRIALS_DIR / "subject01_walk1_ik.mot"
 GRF = TRIALS_DIR / "subject01_walk1_grf.mot"

@@ -5,7 +5,9 @@ from pathlib import Path
 
 import pytest
 
-APP = Path(__file__).resolve().parents[1] / "explorer" / "app"
+from tests.support import ROOT  # noqa: E402
+
+APP = ROOT / "explorer" / "app"
 MAX_LINES = 320
 
 

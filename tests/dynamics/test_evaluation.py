@@ -13,7 +13,7 @@ from explorer.dynamics import posture
 from explorer.dynamics import sagittal_model as sagittal
 from explorer.dynamics.evaluation import GROUPED_FROM
 
-from .conftest import random_postures
+from tests.support import random_postures
 
 
 def _direct_paths(model, res):

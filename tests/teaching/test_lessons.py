@@ -167,7 +167,7 @@ def test_launch_rejects_a_bad_lesson_with_one_line_and_status_2(tmp_path):
     import subprocess
     import sys
 
-    from .conftest import ROOT
+    from tests.support import ROOT
 
     bad = tmp_path / "bad.yaml"
     bad.write_text(json.dumps(_bad(lambda d: d["steps"][0].update(muscle="biceps_r"))))

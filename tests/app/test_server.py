@@ -10,11 +10,11 @@ from pathlib import Path
 
 import pytest
 
-from tests.viser_ws import run_isolated
+from tests.support.viser_ws import run_isolated
 
 from explorer.app.server import BadHost, PortInUse, _check_port
 
-ROOT = Path(__file__).resolve().parents[1]
+from tests.support import ROOT
 
 
 def _time_wait_port() -> int:
@@ -86,7 +86,7 @@ def test_launch_restarts_at_once_on_the_same_port(tmp_path):
 
     import viser
 
-    from tests.viser_ws import ViserClient
+    from tests.support.viser_ws import ViserClient
 
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
@@ -136,7 +136,7 @@ def test_launch_with_another_bundled_model_sets_up_the_whole_tab(model, tmp_path
     and signs and Figure 4 names gait2354's muscles."""
     import viser
 
-    from tests.viser_ws import ViserClient
+    from tests.support.viser_ws import ViserClient
 
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))

@@ -4,6 +4,8 @@ import socket
 
 import numpy as np
 import pytest
+
+from tests.support import free_port
 import viser
 
 from explorer.app import gui_images
@@ -11,9 +13,7 @@ from explorer.app import gui_images
 
 @pytest.fixture(scope="module")
 def server():
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        port = s.getsockname()[1]
+    port = free_port()
     srv = viser.ViserServer(host="127.0.0.1", port=port, verbose=False)
     yield srv
     srv.stop()

@@ -12,7 +12,7 @@ from explorer.dynamics import sagittal_model as sagittal
 from explorer.errors import ModelError
 from explorer.osim.loading import ASSETS
 
-from .conftest import opensim_or_skip, random_postures
+from tests.support import opensim_or_skip, random_postures
 
 LAI_OSIM = ASSETS / "osim" / "LaiUhlrich2022.osim"
 
@@ -83,6 +83,7 @@ def test_posture_of_inverts_model_coordinates(model):
     assert np.abs(sagittal.posture_of(sm, sagittal.model_coordinates(sm, p)) - p).max() < 1e-6
 
 
+@pytest.mark.opensim
 def test_round_trip_in_opensim(lai):
     """The same check on OpenSim's own forward kinematics (a few postures)."""
     osim = opensim_or_skip()
@@ -161,7 +162,7 @@ def test_cli_trial_reads_with_the_chosen_model(tmp_path):
     import subprocess
     import sys
 
-    from .conftest import ROOT
+    from tests.support import ROOT
 
     out = tmp_path / "t.csv"
     ok = subprocess.run([sys.executable, "-m", "explorer", "trial", str(TRIALS / "opencap_sts_mocap_LaiUhlrich2022.mot"),
@@ -178,7 +179,7 @@ def test_cli_evaluate_laiuhlrich_json():
     import subprocess
     import sys
 
-    from .conftest import ROOT
+    from tests.support import ROOT
 
     out = subprocess.run([sys.executable, "-m", "explorer", "evaluate", "--model", "LaiUhlrich2022", "--theta1", "-20",
                           "--theta2", "90", "--theta3", "-110", "--pelvis-tilt", "-15", "--json"],

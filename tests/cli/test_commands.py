@@ -9,7 +9,7 @@ import pytest
 
 import explorer
 
-from .conftest import ROOT
+from tests.support import ROOT
 
 
 def run(*args, cwd=ROOT):
@@ -123,6 +123,7 @@ def test_compare_and_search():
     assert r.returncode == 2 and "none of nobody" in r.stderr
 
 
+@pytest.mark.opensim
 def test_check3d_needs_or_uses_opensim():
     r = run("check3d", "--theta1", "-20", "--theta2", "90", "--theta3", "-110", "--pelvis-tilt", "-15", "--json")
     try:
@@ -152,7 +153,7 @@ def _osim_with(tmp_path, body, tag, value):
     """The bundled gait2354 .osim with one element of one body replaced."""
     import re
 
-    from .conftest import bundled_osim
+    from tests.support import bundled_osim
 
     text = bundled_osim("gait2354").read_text()
     start = text.index(f'<Body name="{body}">')

@@ -7,7 +7,7 @@ import explorer
 from explorer.analyses import joint_accelerations as ja
 from explorer.dynamics.posture import INITIAL_POSTURE
 
-from .conftest import random_postures
+from tests.support import random_postures
 
 OPTIONS = [dict(), dict(welded_foot=True), dict(bilateral=True), dict(pivot="C"), dict(pivot="T")]
 

@@ -8,7 +8,7 @@ from explorer.analyses import check3d as opensim3d
 from explorer.analyses import whatif
 from explorer.errors import InputError
 
-from .conftest import opensim_or_skip, bundled_osim
+from tests.support import opensim_or_skip, bundled_osim
 
 
 def test_change_absolute_and_percent():
@@ -31,6 +31,7 @@ def test_posture_search_finds_the_grid_maximum(gait2354):
         whatif.posture_search(gait2354, ["vasti"], "speed")
 
 
+@pytest.mark.opensim
 def test_3d_potentials_agree_with_the_welded_2d_model(gait2354):
     opensim_or_skip()
     bundled_osim("gait2354")
@@ -66,6 +67,7 @@ def test_compare_recipe_matches_the_potentials_and_capacities(gait2354):
     assert grouped.capacity_b[i] == pytest.approx(full[1, vasti].sum())  # capacities: summed
 
 
+@pytest.mark.opensim
 def test_check3d_recipe_is_the_cli_numbers(gait2354):
     opensim_or_skip()
     c = opensim3d.check(gait2354, [-20, 90, -110, -15])

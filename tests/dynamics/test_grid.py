@@ -11,7 +11,7 @@ import explorer
 from explorer.dynamics import grid
 from explorer.dynamics import posture
 
-from .conftest import ROOT
+from tests.support import ROOT
 
 
 @pytest.fixture(scope="module")

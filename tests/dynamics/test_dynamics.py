@@ -8,7 +8,7 @@ import pytest
 
 import explorer
 
-from .conftest import random_postures
+from tests.support import random_postures
 
 OPTIONS = [dict(), dict(welded_foot=True), dict(bilateral=True), dict(pivot="C"), dict(pivot="T")]
 

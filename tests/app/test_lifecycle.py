@@ -13,7 +13,9 @@ import time
 
 import pytest
 
-from tests.viser_ws import run_isolated
+from tests.support import free_port
+
+from tests.support.viser_ws import run_isolated
 
 import explorer
 from explorer.app import memory
@@ -23,13 +25,6 @@ THETA1 = "\u03b81"
 ATTACKERS = 10
 UPLOAD = "Upload .osim"
 
-
-def free_port() -> int:
-    import socket
-
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 @pytest.fixture()
@@ -50,7 +45,7 @@ def app(tmp_path, monkeypatch):
 def client(app, **k):
     import viser
 
-    from tests.viser_ws import ViserClient
+    from tests.support.viser_ws import ViserClient
 
     return ViserClient(f"ws://127.0.0.1:{app.server.get_port()}", viser.__version__, **k)
 

@@ -9,8 +9,8 @@ from explorer.paths import kinematics
 from explorer.paths import muscles
 from explorer.errors import ModelError
 
-from .conftest import opensim_or_skip, random_postures, bundled_osim
-from .synthetic import model_xml
+from tests.support import opensim_or_skip, random_postures, bundled_osim
+from tests.support.synthetic import model_xml
 
 
 @pytest.mark.parametrize("name", ["gait2354", "gait2392"])
@@ -49,6 +49,7 @@ def _synthetic_geometry(model, q_values):
     return sk, poses, geom
 
 
+@pytest.mark.opensim
 def test_synthetic_model_against_opensim(tmp_path):
     osim = opensim_or_skip()
     path = _write(tmp_path, model_xml())
@@ -175,6 +176,7 @@ def test_lai_uhlrich_2022_is_read_completely():
     assert again.wrap_object("Gmax1_at_pelvis_r").quadrant == "-x"
 
 
+@pytest.mark.opensim
 def test_inertia_breaking_the_triangle_inequality_is_read_as_opensim_reads_it():
     """LaiUhlrich2022's toes: principal moments 0.0001, 0.0002, 0.001 kg m^2 (the largest exceeds
     the sum of the others). OpenSim 4.6 loads and uses them unchanged, and so do we."""
@@ -187,6 +189,7 @@ def test_inertia_breaking_the_triangle_inequality_is_read_as_opensim_reads_it():
     assert [moments[i] for i in range(3)] == [0.0001, 0.0002, 0.001]
 
 
+@pytest.mark.opensim
 def test_polynomial_function_against_opensim():
     osim = opensim_or_skip()
     from explorer.osim import functions as fn

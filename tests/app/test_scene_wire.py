@@ -8,17 +8,12 @@ import pytest
 import viser
 
 from explorer.app.scene_wire import send
-
-
-def _port():
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
+from tests.support import free_port
 
 
 @pytest.fixture(scope="module")
 def server():
-    srv = viser.ViserServer(host="127.0.0.1", port=_port(), verbose=False)
+    srv = viser.ViserServer(host="127.0.0.1", port=free_port(), verbose=False)
     yield srv
     srv.stop()
 

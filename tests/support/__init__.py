@@ -1,0 +1,47 @@
+"""What many tests share: the checkout's paths, the bundled .osim files, OpenSim where it imports,
+random postures over Table 1's ranges, a free port. (`synthetic`: hand-written models;
+`viser_ws`: a websocket client that speaks viser's protocol without a browser.)"""
+
+from __future__ import annotations
+
+import socket
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from explorer.osim import loading
+
+ROOT = Path(__file__).resolve().parents[2]
+REFERENCE = ROOT / "tests" / "reference"
+
+
+def bundled_osim(name: str) -> Path:
+    """The original .osim of a bundled model, shipped in assets/osim."""
+    return loading.bundled_osim(name)
+
+
+def opensim_or_skip():
+    try:
+        import opensim
+    except ImportError:
+        pytest.skip("opensim is not installed: live comparison skipped (the committed reference still runs)")
+    opensim.Logger.setLevelString("error")
+    return opensim
+
+
+def random_postures(n: int, seed: int = 0, wide: bool = False) -> np.ndarray:
+    """(n, 5) theta0..3, pelvic tilt (deg) over Table 1's ranges, or beyond them with wide=True."""
+    rng = np.random.default_rng(seed)
+    lo = np.array([0, -40, 75, -150, -30], float)
+    hi = np.array([0, 0, 100, -60, 10], float)
+    if wide:
+        lo, hi = lo - [15, 15, 15, 20, 15], hi + [15, 15, 15, 20, 15]
+    return rng.uniform(lo, hi, size=(n, 5))
+
+
+def free_port() -> int:
+    """A TCP port on 127.0.0.1 that nothing listens on right now."""
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
