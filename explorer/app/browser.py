@@ -6,7 +6,7 @@ widget (React listens at its root, inside <body>) has handled them."""
 
 from __future__ import annotations
 
-from viser import _messages
+from explorer.app.viser_door import run_javascript
 
 KEYS_STAY_IN_CONTROLS = """
 (function () {
@@ -25,4 +25,4 @@ KEYS_STAY_IN_CONTROLS = """
 
 
 def install(client) -> None:
-    client.gui._websock_interface.queue_message(_messages.RunJavascriptMessage(source=KEYS_STAY_IN_CONTROLS))
+    run_javascript(client, KEYS_STAY_IN_CONTROLS)

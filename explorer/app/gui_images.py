@@ -9,12 +9,10 @@ Shared read-only rasters (one array for every tab) gain nothing from it and are 
 
 from __future__ import annotations
 
-import numpy as np
+from explorer.app.viser_door import drop_image_pixels
 
 
 def show(handle, image) -> None:
     """`handle.image = image`, the handle left holding no copy of the pixels."""
     handle.image = image
-    img = np.asarray(image)
-    if img.ndim == 3 and img.size and hasattr(handle, "_image"):
-        handle._image = np.broadcast_to(img[:1, :1].copy(), img.shape)
+    drop_image_pixels(handle, image)

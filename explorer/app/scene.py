@@ -15,7 +15,7 @@ import viser
 import viser.transforms as tf
 
 from explorer.figures.colors import srgb_to_linear, to_rgb
-from explorer.app.scene_wire import send
+from explorer.app.viser_door import send
 from explorer.app.joint_arcs import SEGMENTS as _ARC_SEGMENTS
 from explorer.app.camera import CameraFraming
 from explorer.app.view_geometry import PLANE_Z, band, band_instances, nearest_segment, sagittal_muscles, unit_sphere

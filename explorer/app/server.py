@@ -14,7 +14,7 @@ import viser
 import explorer
 from explorer.teaching.classroom import Classroom
 
-from explorer.app import memory, validation
+from explorer.app import memory, validation, viser_door
 from explorer.app.cache import Caches
 from explorer.app.tab import Tab
 
@@ -71,6 +71,7 @@ class App:
         self.classroom = Classroom(code, presenter_from_loopback=presenter)  # its code is printed at start
         self.timing: list[float] = []
         self._pool = ThreadPoolExecutor(UPDATE_WORKERS, thread_name_prefix="update")
+        viser_door.check_version()  # before anything else: viser outside the tested range is refused by name
         _check_port(host, port)
         self.server = viser.ViserServer(host=host, port=port, label="STS explorer", verbose=False)
         if self.server.get_port() != port:
@@ -152,10 +153,7 @@ class App:
 
     def _address(self, client_id) -> str:
         """The tab's remote IP (for --presenter: the first tab from 127.0.0.1); '' when viser does not say."""
-        try:
-            return str(self.server._websock_server._live_connections[client_id].remote_address[0])
-        except (AttributeError, KeyError, IndexError, TypeError):
-            return ""
+        return viser_door.remote_address(self.server, client_id)
 
     def stop(self):
         self.classroom.close()

@@ -7,7 +7,8 @@ gets a one-line notification naming the widget and the value. Browsers only ever
 disabled widgets and uploads announced larger than the upload limit.
 
 viser has no public hook in front of its handlers; `install` puts one first in the client connection's
-handler list (viser's own internals, checked by tests/test_validation.py against the installed viser).
+handler list through `viser_door.guard_gui_messages` (viser's internals; tests/app/test_validation.py checks it
+against the installed viser).
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ import logging
 import math
 import numbers
 
-from viser import _messages
+from explorer.app import viser_door
 
 log = logging.getLogger("explorer.app")
 MAX_TEXT = 2000
@@ -54,37 +55,31 @@ def problem(handle, value) -> str | None:
 
 def install(client, notify) -> None:
     """Check this client's GUI messages before viser does. `notify(title, body)` tells the tab."""
-    conn = client._websock_connection
-    gui = client.gui
 
-    def check_update(_client_id, msg: _messages.GuiUpdateMessage):
-        handle = gui._gui_input_handle_from_uuid.get(msg.uuid)
-        if handle is None:
-            return
-        extra = [k for k in msg.updates if k != "value"]
+    def check_update(handle, updates: dict):
+        extra = [k for k in updates if k != "value"]
         for k in extra:
-            del msg.updates[k]
+            del updates[k]
         if extra:
             log.warning("client %s: dropped GUI properties %s of %r", client.client_id, extra, handle.label)
-        if "value" not in msg.updates:
+        if "value" not in updates:
             return
-        value = msg.updates["value"]
+        value = updates["value"]
         why = "disabled" if handle.disabled else problem(handle, value)
         if why is None:
             return
-        del msg.updates["value"]
-        handle._queue_update("value", handle.value)  # the browser's widget back to the server's value
+        del updates["value"]
+        viser_door.resend_value(handle)  # the browser's widget back to the server's value
         log.warning("client %s: refused %r = %r (%s)", client.client_id, handle.label, value, why)
         if why != "disabled":
             notify("Value refused", f"{handle.label}: {value!r} is {why}; kept {handle.value!r}")
 
-    def check_upload(_client_id, msg: _messages.FileTransferStartUpload):
-        if msg.size_bytes > MAX_UPLOAD_BYTES or msg.part_count < 0:
-            log.warning("client %s: upload %r of %d bytes refused", client.client_id, msg.filename, msg.size_bytes)
-            notify("Upload refused", f"{msg.filename}: {msg.size_bytes / 1e6:.1f} MB, over the "
+    def check_upload(filename, size_bytes, part_count) -> bool:
+        if size_bytes > MAX_UPLOAD_BYTES or part_count < 0:
+            log.warning("client %s: upload %r of %d bytes refused", client.client_id, filename, size_bytes)
+            notify("Upload refused", f"{filename}: {size_bytes / 1e6:.1f} MB, over the "
                                      f"{MAX_UPLOAD_BYTES / 1e6:.0f} MB upload limit")
-            msg.source_component_uuid = "\0refused"  # viser ignores a transfer for an unknown widget
+            return False
+        return True
 
-    handlers = conn._incoming_handlers
-    handlers.setdefault(_messages.GuiUpdateMessage, []).insert(0, check_update)
-    handlers.setdefault(_messages.FileTransferStartUpload, []).insert(0, check_upload)
+    viser_door.guard_gui_messages(client, check_update, check_upload)

@@ -31,9 +31,9 @@ COPY_JS = """
 
 
 def copy_to_clipboard(client, text: str):
-    from viser import _messages
+    from explorer.app.viser_door import run_javascript
 
-    client.gui._websock_interface.queue_message(_messages.RunJavascriptMessage(source=COPY_JS % json.dumps(text)))
+    run_javascript(client, COPY_JS % json.dumps(text))
 
 
 class HowComputedPanel:

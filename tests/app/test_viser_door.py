@@ -1,13 +1,12 @@
-"""explorer/app/scene_wire.py: a change sent the fast way is the very message viser's own setter sends, and
+"""explorer/app/viser_door.py: the version check, the door being the only one; a scene change sent the fast way is the very message viser's own setter sends, and
 the handle reads back what the browser was sent."""
 
-import socket
 
 import numpy as np
 import pytest
 import viser
 
-from explorer.app.scene_wire import send
+from explorer.app.viser_door import send
 from tests.support import free_port
 
 
@@ -95,3 +94,35 @@ def test_a_removed_node_is_refused_as_viser_refuses_it(server):
     with pytest.raises(RuntimeError):
         send(h, "position", (1.0, 2.0, 3.0))
 
+
+
+def test_the_installed_viser_is_in_the_tested_range_and_pyproject_pins_it():
+    import tomllib
+
+    from explorer.app import viser_door
+    from tests.support import ROOT
+
+    viser_door.check_version()  # the installed one passes
+    lo, hi = viser_door.TESTED
+    deps = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["dependencies"]
+    assert f"viser>={lo},<{hi}" in deps
+
+
+@pytest.mark.parametrize("found", ["1.1.0", "1.2.0", "2.0.0", "0.9"])
+def test_a_viser_outside_the_tested_range_is_refused_by_name(found):
+    from explorer.app import viser_door
+
+    with pytest.raises(viser_door.ViserVersionError, match=f"viser {found} is installed; the explorer is tested with"):
+        viser_door.check_version(found)
+
+
+def test_only_the_door_touches_viser_internals():
+    """viser's private names (_messages, _impl, _websock..., _queue...) appear in viser_door.py alone."""
+    import re
+
+    from tests.support import ROOT
+
+    private = re.compile(r"viser import _messages|\._(websock|impl\b|queue_|gui_input|live_connections|image\b|incoming)")
+    offenders = [str(p.relative_to(ROOT)) for p in (ROOT / "explorer").rglob("*.py")
+                 if p.name != "viser_door.py" and private.search(p.read_text())]
+    assert offenders == []

@@ -1,0 +1,140 @@
+"""The one door to viser's private API: everything the explorer needs that viser has no public call for.
+
+viser is pinned to the range tested here (pyproject.toml, `TESTED`); `check_version` refuses any other
+at start-up, naming both, so that a new viser release cannot change the explorer's behaviour silently.
+Every name below that starts with an underscore, and viser's `_messages`, is internal to viser.
+
+- Scene changes as viser's own messages (`send`): the scene sends ~30 per posture update and a class
+  of 30 dragging sliders ~4,500 a second through one process; viser's property setters re-check and
+  re-cast every value (np.allclose, type hints, two copies): ~75 us of the ~90 us a changed position
+  costs. `send` queues the very message the setter would queue (SetPositionMessage,
+  SetOrientationMessage, SceneNodeUpdateMessage, through the node's own scene API, so it is
+  owner-stamped and coalesced the same way) and keeps the handle's server-side value in step.
+- A script run once in the page (`run_javascript`).
+- Checks in front of viser's own handlers of a tab's GUI messages (`guard_gui_messages`).
+- An image handle that keeps no copy of its pixels (`drop_image_pixels`).
+- A tab's remote address (`remote_address`).
+"""
+
+from __future__ import annotations
+
+from importlib.metadata import PackageNotFoundError, version
+
+import numpy as np
+from viser import _messages
+
+TESTED = ("1.1.1", "1.2")  # viser >= TESTED[0], < TESTED[1]: the range the test suite ran on
+
+
+class ViserVersionError(RuntimeError):
+    pass
+
+
+def _parts(v: str) -> tuple[int, ...]:
+    out = []
+    for p in v.split("."):
+        digits = "".join(ch for ch in p if ch.isdigit()) if p else ""
+        if not digits:
+            break
+        out.append(int(digits))
+        if not p.isdigit():
+            break
+    return tuple(out)
+
+
+def installed_version() -> str:
+    try:
+        return version("viser")
+    except PackageNotFoundError:
+        import viser
+
+        return getattr(viser, "__version__", "0")
+
+
+def check_version(found: str | None = None) -> None:
+    """ViserVersionError unless the installed viser is in the tested range."""
+    found = installed_version() if found is None else found
+    lo, hi = TESTED
+    if not _parts(lo) <= _parts(found) < _parts(hi):
+        raise ViserVersionError(f"viser {found} is installed; the explorer is tested with viser >= {lo}, < {hi} "
+                                f"(pip install 'viser>={lo},<{hi}')")
+
+
+# ---------------------------------------------------------------- scene changes as viser's own messages
+_POSE = {"position": (3, _messages.SetPositionMessage), "wxyz": (4, _messages.SetOrientationMessage)}
+_ARRAYS = frozenset({"points", "colors", "vertices", "batched_positions", "batched_wxyzs", "batched_scales"})
+
+
+def send(handle, prop: str, value) -> None:
+    """`handle.prop = value`, sent at once (the caller knows it changed)."""
+    impl = getattr(handle, "_impl", None)
+    api = getattr(impl, "api", None)
+    if api is None or getattr(impl, "removed", True) or not hasattr(api, "_queue_scene_message"):
+        setattr(handle, prop, value)  # not a viser scene node as we know it (or removed: viser says so)
+        return
+    if prop in _POSE:
+        n, message = _POSE[prop]
+        v = np.asarray(value, np.float64).reshape(-1)
+        current = getattr(impl, prop, None)
+        if v.shape != (n,) or not isinstance(current, np.ndarray) or current.shape != (n,):
+            setattr(handle, prop, value)
+            return
+        current[:] = v
+        api._queue_scene_message(message(impl.name, tuple(v.tolist())))
+        return
+    current = getattr(impl.props, prop, None) if prop in _ARRAYS else None
+    if not isinstance(current, np.ndarray):
+        setattr(handle, prop, value)
+        return
+    wire = np.array(value, dtype=current.dtype)  # a private copy for the wire, in the declared dtype
+    setattr(impl.props, prop, wire.copy())  # the server's own copy (never the one being serialised)
+    api._queue_scene_message(_messages.SceneNodeUpdateMessage(impl.name, {prop: wire}))
+
+
+# ---------------------------------------------------------------- the page
+def run_javascript(client, source: str) -> None:
+    """Run `source` once in this tab's page."""
+    client.gui._websock_interface.queue_message(_messages.RunJavascriptMessage(source=source))
+
+
+# ---------------------------------------------------------------- a tab's GUI messages, checked first
+def guard_gui_messages(client, on_update, on_upload) -> None:
+    """Call, before viser applies them, `on_update(handle, updates)` for each GUI value message of this
+    tab (`updates`: the dict of properties the browser sent, which the call may edit: a key it deletes
+    is not applied) and `on_upload(filename, size_bytes, part_count) -> bool` for each upload start
+    (False: viser ignores the transfer)."""
+    gui = client.gui
+
+    def check_update(_client_id, msg: _messages.GuiUpdateMessage):
+        handle = gui._gui_input_handle_from_uuid.get(msg.uuid)
+        if handle is not None:
+            on_update(handle, msg.updates)
+
+    def check_upload(_client_id, msg: _messages.FileTransferStartUpload):
+        if not on_upload(msg.filename, msg.size_bytes, msg.part_count):
+            msg.source_component_uuid = "\0refused"  # viser ignores a transfer for an unknown widget
+
+    handlers = client._websock_connection._incoming_handlers
+    handlers.setdefault(_messages.GuiUpdateMessage, []).insert(0, check_update)
+    handlers.setdefault(_messages.FileTransferStartUpload, []).insert(0, check_upload)
+
+
+def resend_value(handle) -> None:
+    """Send the handle's server-side value to the browser again (its widget shows it once more)."""
+    handle._queue_update("value", handle.value)
+
+
+# ---------------------------------------------------------------- images and addresses
+def drop_image_pixels(handle, image) -> None:
+    """Leave the image handle holding one pixel broadcast to the image's shape, not its own copy."""
+    img = np.asarray(image)
+    if img.ndim == 3 and img.size and hasattr(handle, "_image"):
+        handle._image = np.broadcast_to(img[:1, :1].copy(), img.shape)
+
+
+def remote_address(server, client_id) -> str:
+    """The tab's remote IP; '' when viser does not say."""
+    try:
+        return str(server._websock_server._live_connections[client_id].remote_address[0])
+    except (AttributeError, KeyError, IndexError, TypeError):
+        return ""
