@@ -1,126 +1,14 @@
 #!/usr/bin/env python
-"""Start the sit-to-stand posture explorer in the browser.
+"""Start the sit-to-stand posture explorer in the browser: the same as `explorer serve` (see
+explorer/cli/serve.py for the options), from a checkout.
 
     python launch.py [--host 127.0.0.1] [--port 8080] [--model PATH|NAME] [--exports DIR] [--trial PATH [--grf PATH]]
                      [--lesson FILE] [--presenter] [--presenter-code CODE]
 """
 
-from __future__ import annotations
-
-import argparse
-import logging
-import socket
 import sys
-import time
 
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message):  # one line, status 2 (argparse prints its usage first)
-        print(f"error: {message}", file=sys.stderr)
-        raise SystemExit(2)
-
-
-def _port(text: str) -> int:
-    try:
-        port = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a port number (1-65535)") from None
-    if not 1 <= port <= 65535:
-        raise argparse.ArgumentTypeError(f"{port} is not a port number (1-65535)")
-    return port
-
-
-def _host(text: str) -> str:
-    """An address of this machine to listen on: resolvable, and bindable (checked on a free port,
-    so that a bad host is never reported as the port being in use)."""
-    try:
-        infos = socket.getaddrinfo(text, None, type=socket.SOCK_STREAM)
-    except (socket.gaierror, UnicodeError, ValueError):
-        raise argparse.ArgumentTypeError(f"{text!r} is not a host name or address this machine can resolve") from None
-    for family, kind, proto, _, addr in infos:
-        try:
-            with socket.socket(family, kind, proto) as s:
-                s.bind((addr[0], 0) + tuple(addr[2:]))
-            return text
-        except OSError:
-            continue
-    raise argparse.ArgumentTypeError(f"{text!r} is not an address of this machine (use 127.0.0.1, or 0.0.0.0 for all)")
-
-
-def main(argv=None) -> int:
-    ap = _Parser(description="Interactive posture explorer (Induced Acceleration Analysis, sit-to-stand).")
-    ap.add_argument("--host", type=_host, default="127.0.0.1", help="interface to bind (default 127.0.0.1, loopback only)")
-    ap.add_argument("--port", type=_port, default=8080, help="port (default 8080); exits if it is taken")
-    ap.add_argument("--model", default=None, help="bundled model name (gait2354, gait2392) or an .osim path")
-    ap.add_argument("--exports", default="exports", help="folder for exported files (default ./exports)")
-    ap.add_argument("--trial", default=None, help="initial trial (.mot/.sto OpenSim coordinates or .csv of sagittal "
-                    "angles); default: the bundled motion-capture sit-to-stand (five rises)")
-    ap.add_argument("--grf", default=None, help="ground reaction forces (.mot) marking the right foot's stance "
-                    "(default: a *_grf.mot beside an *_ik.mot trial)")
-    ap.add_argument("--lesson", default=None, help="a lesson (.yaml/.json, see docs/lessons.md) to step through; "
-                    "the bundled ones are in assets/lessons/")
-    ap.add_argument("--presenter", action="store_true", help="the first tab opened from this machine (127.0.0.1) "
-                    "presents without the code")
-    ap.add_argument("--presenter-code", default=None, metavar="CODE", help="the presenter's code (4-32 letters or "
-                    "digits; default: a random one, printed at start)")
-    ap.add_argument("--log-level", default="INFO")
-    a = ap.parse_args(argv)
-    logging.basicConfig(level=getattr(logging, a.log_level.upper(), logging.INFO),
-                        format="%(asctime)s %(levelname)s %(name)s: %(message)s")
-    for noisy in ("websockets", "asyncio", "matplotlib", "PIL"):
-        logging.getLogger(noisy).setLevel(logging.WARNING)
-
-    import explorer
-    from explorer.app.server import App, BadHost, PortInUse
-
-    try:
-        model = explorer.load_model(a.model) if a.model else explorer.load_model()
-        explorer.evaluate(model, [[0.0, 90.0, -90.0, 0.0]])  # fail now, not in the browser
-    except (explorer.ModelError, explorer.InputError, OSError) as e:
-        print(f"error: --model {a.model}: {str(e).splitlines()[0] if str(e) else type(e).__name__}", file=sys.stderr)
-        return 2
-    if a.trial or a.grf:
-        from explorer.trials import trial as trials
-
-        try:
-            trials.load_trial(a.trial or trials.DEFAULT_TRIAL, a.grf)
-        except (explorer.InputError, OSError) as e:
-            print(f"error: --trial/--grf: {str(e).splitlines()[0] if str(e) else type(e).__name__}", file=sys.stderr)
-            return 2
-    lesson = None
-    if a.lesson:
-        from explorer.teaching import lessons
-        from explorer.analyses.quantities import QUANTITIES
-
-        try:
-            lesson = lessons.read_lesson(a.lesson, muscles=explorer.right_side_muscles(model), quantities=QUANTITIES)
-        except explorer.InputError as e:
-            print(f"error: --lesson: {e}", file=sys.stderr)
-            return 2
-        print(f"Lesson: {lesson.title} ({len(lesson.steps)} steps)", flush=True)
-    code = a.presenter_code
-    if code is not None and not (4 <= len(code) <= 32 and code.isascii() and code.isalnum()):
-        print(f"error: --presenter-code {code!r}: use 4-32 letters or digits", file=sys.stderr)
-        return 2
-    try:
-        app = App(model, host=a.host, port=a.port, exports_dir=a.exports, trial=a.trial, grf=a.grf, lesson=lesson,
-                  presenter=a.presenter, code=code.upper() if code else None)
-    except BadHost as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
-    except PortInUse as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 1
-    print(f"Explorer ({model.name}) serving at {app.url}", flush=True)
-    print(f"Presenter code: {app.classroom.code}" + (" (or open the first tab on this machine: --presenter)"
-                                                      if a.presenter else ""), flush=True)
-    try:
-        while True:
-            time.sleep(3600)
-    except KeyboardInterrupt:
-        app.server.stop()
-    return 0
-
+from explorer.cli.serve import main
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(main(sys.argv[1:], prog="launch.py"))

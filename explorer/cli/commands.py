@@ -1,4 +1,4 @@
-"""Command line: `python -m explorer evaluate | grid | trial | compare-trials | compare | search | check3d | explain | bench`.
+"""Command line: `python -m explorer serve | evaluate | grid | trial | compare-trials | compare | search | check3d | explain | bench`.
 
 Bad input (a missing or malformed file, an unknown model, a NaN or non-numeric angle) ends with a
 one-line error on stderr and exit status 2, never a traceback.
@@ -165,6 +165,8 @@ def build_parser() -> argparse.ArgumentParser:
     ex.add_argument("--latex", action="store_true", help="LaTeX (amsmath) instead of Markdown")
     ex.add_argument("--digits", type=int, choices=range(2, 10), default=4, metavar="2..9", help="significant figures (default 4)")
     _add_model_options(ex)
+
+    sub.add_parser("serve", add_help=False, help="the explorer in the browser (explorer serve --help for its options)")
 
     be = sub.add_parser("bench", help="time one posture, the whole grid, and OpenSim doing the same")
     be.add_argument("--repeats", type=_positive(int, "repetitions"), default=200,
@@ -476,6 +478,11 @@ COMMANDS = {"evaluate": cmd_evaluate, "grid": cmd_grid, "trial": cmd_trial, "com
 
 
 def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if argv[:1] == ["serve"]:  # the GUI: its own parser (launch.py's), its own exit statuses
+        from explorer.cli.serve import main as serve
+
+        return serve(argv[1:])
     try:
         args = build_parser().parse_args(argv)
         COMMANDS[args.command](args)
