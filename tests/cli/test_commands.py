@@ -9,11 +9,11 @@ import pytest
 
 import explorer
 
-from tests.support import ROOT
+from tests.support import ROOT, run_cli
 
 
 def run(*args, cwd=ROOT):
-    return subprocess.run([sys.executable, "-m", "explorer", *args], capture_output=True, text=True, cwd=cwd, timeout=120)
+    return run_cli(*args, cwd=cwd)
 
 
 def test_evaluate_json_one_posture():

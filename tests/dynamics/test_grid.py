@@ -11,7 +11,7 @@ import explorer
 from explorer.dynamics import grid
 from explorer.dynamics import posture
 
-from tests.support import ROOT
+from tests.support import ROOT, run_cli
 
 
 @pytest.fixture(scope="module")
@@ -141,6 +141,10 @@ def test_bad_grid_steps(step):
 
 
 def _run(*args, cwd):
+    return run_cli(*args, cwd=cwd)
+
+
+def _run_process(*args, cwd):  # worker processes: a real process
     return subprocess.run([sys.executable, "-m", "explorer", *args], capture_output=True, text=True, cwd=cwd,
                           timeout=300, env={**__import__("os").environ, "PYTHONPATH": str(ROOT)})
 
@@ -162,7 +166,7 @@ def test_grid_csv_streamed_in_chunks_equals_the_whole(tmp_path, grid_result):
 
 def test_grid_parquet_with_workers_equals_one_process(tmp_path, grid_result):
     pq = pytest.importorskip("pyarrow.parquet", reason="pyarrow (the parquet extra) is not installed")
-    r = _run("grid", "--out", "w.parquet", "--chunk", "3000", "--workers", "2", "--step", "5", cwd=tmp_path)
+    r = _run_process("grid", "--out", "w.parquet", "--chunk", "3000", "--workers", "2", "--step", "5", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     assert "2 workers" in r.stdout
     table = pq.read_table(tmp_path / "w.parquet").to_pandas()

@@ -45,3 +45,26 @@ def free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         return s.getsockname()[1]
+
+
+def run_cli(*args, cwd=None):
+    """`python -m explorer ARGS` run in this process (main(), its stdout and stderr captured): what a
+    subprocess would give, without the interpreter and numba start-up of ~1 s each time. Tests of what
+    only a real process shows (worker processes, the launcher) run one."""
+    import contextlib
+    import io
+    import os
+    import subprocess
+
+    from explorer.cli.commands import main
+
+    argv = [str(a) for a in args]
+    out, err, here = io.StringIO(), io.StringIO(), os.getcwd()
+    try:
+        if cwd is not None:
+            os.chdir(cwd)
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            code = main(argv)
+    finally:
+        os.chdir(here)
+    return subprocess.CompletedProcess(["explorer", *argv], code, out.getvalue(), err.getvalue())

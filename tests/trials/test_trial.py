@@ -17,7 +17,7 @@ from explorer.trials import figure4 as f4
 from explorer.errors import InputError
 from explorer.trials.trial import TRIALS_DIR
 
-from tests.support import ROOT
+from tests.support import ROOT, run_cli
 
 WALK = TRIALS_DIR / "subject01_walk1_ik.mot"
 GRF = TRIALS_DIR / "subject01_walk1_grf.mot"
@@ -28,7 +28,7 @@ MOCAP_SEAT_OFF = (0.52, 3.09, 5.74, 8.40, 10.97)
 
 
 def _cli(*args):
-    return subprocess.run([sys.executable, "-m", "explorer", *map(str, args)], capture_output=True, text=True, cwd=ROOT)
+    return run_cli(*args, cwd=ROOT)
 
 
 @pytest.fixture(scope="module")
