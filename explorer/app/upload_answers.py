@@ -10,8 +10,8 @@ BUSY_AFTER of a tab's uploads are waiting or being read, a further one is answer
 
 viser sets an upload button's value and then hands its callback an event that only points at the
 button: by the time the callback reads the value, the next upload may have replaced it (uploads sent
-back to back were answered under another file's name, or twice, and some never). `capture` keeps every
-file as viser sets it, so each callback takes its own.
+back to back were answered under another file's name, or twice, and some never). viser_door.upload_files
+keeps every file as viser sets it, so each callback takes its own.
 """
 
 from __future__ import annotations
@@ -23,10 +23,11 @@ from collections import deque
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import PurePosixPath
 
+from explorer.app import viser_door
+
 log = logging.getLogger("explorer.app")
 BUSY_AFTER = 4  # uploads of one tab waiting or being read; more are answered "busy" at once
 _workers = ThreadPoolExecutor(max_workers=2, thread_name_prefix="upload")  # app/uploads reads 2 at once
-_classes: dict = {}
 _tabs: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()  # tab state -> its Uploads
 _tabs_lock = threading.Lock()
 
@@ -53,33 +54,6 @@ def file_name(f) -> str:
     return name[:120] or "(no name)"
 
 
-def capture(button):
-    """A function giving, once each, the files viser set on `button` (oldest first); see the module doc.
-    Falls back to the button's current value where viser's handle is not as expected."""
-    impl = getattr(button, "_impl", None)
-    files: deque = deque()
-    try:
-        cls = type(impl)
-        sub = _classes.get(cls)
-        if sub is None:
-            sub = _classes[cls] = type(f"Captured{cls.__name__}", (cls,), {"value": property(_get, _put)})
-        impl.__dict__["_captured"] = files
-        impl.__class__ = sub
-    except (TypeError, AttributeError):
-        return lambda: button.value
-    return lambda: files.popleft() if files else button.value
-
-
-def _get(self):
-    return self.__dict__["value"]
-
-
-def _put(self, v):
-    self.__dict__["value"] = v
-    if v is not None and hasattr(v, "content"):
-        self.__dict__["_captured"].append(v)
-
-
 class Uploads:
     """One tab's uploads: its queue and its answers (`client.add_notification`)."""
 
@@ -94,7 +68,7 @@ class Uploads:
         """Answer every file uploaded through `button`: `read(file)` takes it into the tab and returns the
         rest of the "loaded" line (e.g. "54 muscles"); it raises explorer.InputError / ModelError / Refused
         (or ValueError) to refuse it. Titles: `loaded` ("<kind> loaded"), `refused` ("<kind> not loaded")."""
-        take = capture(button)
+        take = viser_door.upload_files(button)
         titles = (loaded or f"{kind} loaded", refused or f"{kind} not loaded")
         button.on_upload(lambda _event: self.arrived(take(), read, titles))
 

@@ -14,6 +14,8 @@ Every name below that starts with an underscore, and viser's `_messages`, is int
 - Checks in front of viser's own handlers of a tab's GUI messages (`guard_gui_messages`).
 - An image handle that keeps no copy of its pixels (`drop_image_pixels`).
 - A tab's remote address (`remote_address`).
+- Every file uploaded through a button, once each (`upload_files`): viser sets the button's value and then
+  hands the callback only the button, so a callback reading the value can get the next upload's file.
 """
 
 from __future__ import annotations
@@ -130,6 +132,39 @@ def drop_image_pixels(handle, image) -> None:
     img = np.asarray(image)
     if img.ndim == 3 and img.size and hasattr(handle, "_image"):
         handle._image = np.broadcast_to(img[:1, :1].copy(), img.shape)
+
+
+_upload_classes: dict = {}
+
+
+def upload_files(button):
+    """A function giving, once each and oldest first, the files viser set on the upload `button` (viser's
+    `_finish_file_upload` sets `handle._impl.value`, then submits one callback per file). Falls back to the
+    button's current value where viser's handle is not as expected."""
+    from collections import deque
+
+    impl = getattr(button, "_impl", None)
+    files: deque = deque()
+    try:
+        cls = type(impl)
+        sub = _upload_classes.get(cls)
+        if sub is None:
+            sub = _upload_classes[cls] = type(f"Captured{cls.__name__}", (cls,), {"value": property(_get, _put)})
+        impl.__dict__["_captured"] = files
+        impl.__class__ = sub
+    except (TypeError, AttributeError):
+        return lambda: button.value
+    return lambda: files.popleft() if files else button.value
+
+
+def _get(impl):
+    return impl.__dict__["value"]
+
+
+def _put(impl, v):
+    impl.__dict__["value"] = v
+    if v is not None and hasattr(v, "content"):
+        impl.__dict__["_captured"].append(v)
 
 
 def remote_address(server, client_id) -> str:

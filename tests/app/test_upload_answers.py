@@ -1,4 +1,4 @@
-"""explorer/app/upload_answers.py over websockets (viser's own protocol, tests/viser_ws.py; the server in this
+"""explorer/app/upload_answers.py over websockets (viser's own protocol, tests/support/viser_ws.py; the server in this
 process): every upload gets exactly one answer naming its own file, a re-upload is announced under its new
 name, and model switches while the sliders move leave the log clean and the scene on the new model."""
 
@@ -10,7 +10,8 @@ import re
 
 import pytest
 
-from tests.viser_ws import run_isolated
+from tests.support import free_port
+from tests.support.viser_ws import run_isolated
 
 import explorer
 from explorer.app import upload_answers
@@ -20,14 +21,6 @@ from explorer.osim.loading import bundled_osim
 UPLOAD = "Upload .osim"
 THETA1 = "\u03b81"
 ANSWER = re.compile(r"^(\S+\.osim): ")
-
-
-def free_port() -> int:
-    import socket
-
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 @pytest.fixture()
@@ -44,7 +37,7 @@ def app(tmp_path, caplog):
 def client(app):
     import viser
 
-    from tests.viser_ws import ViserClient
+    from tests.support.viser_ws import ViserClient
 
     return ViserClient(f"ws://127.0.0.1:{app.server.get_port()}", viser.__version__)
 

@@ -126,3 +126,19 @@ def test_only_the_door_touches_viser_internals():
     offenders = [str(p.relative_to(ROOT)) for p in (ROOT / "explorer").rglob("*.py")
                  if p.name != "viser_door.py" and private.search(p.read_text())]
     assert offenders == []
+
+
+def test_upload_files_gives_each_file_once_in_order(server):
+    """viser sets the button's value per finished upload, then runs the callbacks later: each file is kept."""
+    from viser import UploadedFile
+
+    from explorer.app.viser_door import upload_files
+
+    b = server.gui.add_upload_button("Upload")
+    take = upload_files(b)
+    impl = vars(b)["_impl"]  # as viser's _finish_file_upload does, twice before any callback ran
+    impl.value = UploadedFile("a.osim", b"1")
+    impl.value = UploadedFile("b.osim", b"2")
+    assert b.value.name == "b.osim"
+    assert [take().name, take().name] == ["a.osim", "b.osim"]
+    assert take().name == "b.osim"  # none left: the button's value
