@@ -3,15 +3,21 @@ being stepped through, the caption on screen, and whether the muscle values are 
 
 It also gives the tab's view to a classroom (`shared_view`) and takes the presenter's (`mirror`).
 
-Events: "lesson" (the cursor or None), "caption" (text or None), "hidden" (bool). Changes only through these
+It also holds the lesson being written in the explorer (`draft`: its steps, each taken from what the tab
+shows), previewed as a lesson in this tab and written out by explorer.teaching.lesson_writer.
+
+Events: "lesson" (the cursor or None), "caption" (text or None), "hidden" (bool), "draft" (the steps being
+written), "camera" ((position, look_at, up) of a lesson step that sets one). Changes only through these
 methods; a step is applied through the state's own setters, so it is drawn like any other change.
 """
 
 from __future__ import annotations
 
-from explorer.teaching import lessons
-from explorer.teaching.classroom import View
+from pathlib import Path
+
 from explorer.analyses.quantities import QUANTITIES
+from explorer.teaching import lesson_writer, lessons
+from explorer.teaching.classroom import View
 
 
 class TeachingMixin:
@@ -19,6 +25,7 @@ class TeachingMixin:
     captions: list = []
     caption: str | None = None
     hidden: bool = False
+    draft: tuple = ()  # the steps of the lesson being written (lessons.Step)
 
     def load_lesson(self, lesson: lessons.Lesson):
         """Check the lesson against this tab's model, fill its captions with the model's numbers, go to step 1."""
@@ -48,6 +55,8 @@ class TeachingMixin:
         self.set_quantity(step.quantity)
         self.select(step.muscle)
         self.set_posture(step.posture[1:], theta0=step.posture[0], echo=True)
+        if step.camera is not None:
+            self._notify("camera", step.camera)
         self.set_caption(f"**{self.lesson.heading()}**\n\n{self.captions[self.lesson.index]}")
 
     def set_caption(self, text: str | None):
@@ -63,6 +72,47 @@ class TeachingMixin:
             self.hidden = hidden
             self._notify("hidden", hidden)
             self._request()
+
+    # ------------------------------------------------------------ a lesson written in the explorer
+    def add_step(self, caption: str, title: str = "", camera=None, predict=None):
+        """This view (posture, options, quantity, muscle; `camera` (position, look_at, up), else the previous
+        step's) as the draft's next step, with its caption (placeholders checked against this model)."""
+        if camera is None and self.draft:
+            camera = self.draft[-1].camera
+        step = lesson_writer.new_step(title, (self.theta0, *self.posture), self.options, self.quantity, self.selected,
+                                      caption, predict, camera, self.muscles, QUANTITIES)
+        self._set_draft(self.draft + (step,))
+
+    def move_step(self, index: int, delta: int):
+        """Step `index` (0-based) of the draft moved `delta` places (clipped to the ends)."""
+        d = list(self.draft)
+        self._check_index(index)
+        j = min(max(index + int(delta), 0), len(d) - 1)
+        d.insert(j, d.pop(index))
+        self._set_draft(tuple(d))
+
+    def delete_step(self, index: int):
+        self._check_index(index)
+        self._set_draft(self.draft[:index] + self.draft[index + 1:])
+
+    def draft_lesson(self, title: str) -> lessons.Lesson:
+        """The draft as a lesson (checked like a file: placeholders, muscles, quantities)."""
+        lesson = lesson_writer.build(title, self.draft, model=Path(self.model.source).stem)
+        lessons.check(lesson, self.muscles, QUANTITIES)
+        return lesson
+
+    def preview_draft(self, title: str):
+        """Step through the draft in this tab, as `--lesson` would show its file."""
+        self.load_lesson(self.draft_lesson(title))
+
+    def _check_index(self, index):
+        if not 0 <= index < len(self.draft):
+            raise lessons.LessonError(f"step {index + 1}: the lesson has steps 1..{len(self.draft)}"
+                                      if self.draft else "no steps yet")
+
+    def _set_draft(self, steps):
+        self.draft = steps
+        self._notify("draft", steps)
 
     # ------------------------------------------------------------ the classroom
     def shared_view(self, camera=None) -> View:

@@ -20,6 +20,7 @@ from explorer.app.panels.export import ExportPanel
 from explorer.app.panels.grid_views import GridViewsPanel
 from explorer.app.panels.how_computed import HowComputedPanel
 from explorer.app.panels.joint_accelerations import JointAccelerationsPanel
+from explorer.app.panels.lesson_writer import LessonWriterPanel
 from explorer.app.panels.lessons import LessonsPanel
 from explorer.app.panels.model import ModelPanel
 from explorer.app.panels.posture import PosturePanel
@@ -63,7 +64,10 @@ class Tab:
                        ExportPanel(gui, s, r, client, exports_dir),
                        JointAccelerationsPanel(gui, s, r, self.scene)]
         how = HowComputedPanel(gui, s, r, client)
-        self.panels += [how, LessonsPanel(gui, s, r, caption, client)]
+        lessons = LessonsPanel(gui, s, r, caption, client)
+        with lessons.folder:
+            writer = LessonWriterPanel(gui, s, r, client)
+        self.panels += [how, lessons, writer]
         self.classroom = classroom
         if lesson is not None:
             r.guard("Lesson", s.load_lesson, lesson)

@@ -25,7 +25,8 @@ from explorer.analyses.quantities import QUANTITIES
 LESSONS_DIR = ASSETS / "lessons"
 POSTURE_KEYS = ("theta0", "theta1", "theta2", "theta3", "pelvic_tilt")
 LESSON_KEYS = {"title", "summary", "source", "model", "steps"}
-STEP_KEYS = {"title", "posture", "options", "quantity", "muscle", "caption", "predict"}
+STEP_KEYS = {"title", "posture", "options", "quantity", "muscle", "caption", "predict", "camera"}
+CAMERA_KEYS = ("position", "look_at", "up")
 OPTION_KEYS = {"pivot", "bilateral", "welded_foot"}
 PREDICT_KEYS = {"question", "quantity", "answer"}
 ANSWERS = ("largest", "smallest")
@@ -60,6 +61,7 @@ class Step:
     muscle: str
     caption: str  # with placeholders
     predict: Predict | None = None
+    camera: tuple | None = None  # (position, look_at, up), each (3,) in the scene frame (m); None: left as it is
 
 
 @dataclass(frozen=True)
@@ -127,13 +129,31 @@ def _options(v, where: str, previous: Options) -> Options:
     return Options(pivot, **flags)
 
 
-def _placeholders(caption: str, where: str, n_steps: int):
+def camera_of(v, where: str) -> tuple:
+    """A step's camera from {position: [x, y, z], look_at: [...], up: [...] (optional, default +y)}."""
+    if not isinstance(v, dict):
+        raise LessonError(f"{where}: expected a mapping of {', '.join(CAMERA_KEYS)}")
+    _unknown(v, set(CAMERA_KEYS), where)
+    out = []
+    for k in CAMERA_KEYS:
+        x = v.get(k, (0.0, 1.0, 0.0) if k == "up" else None)
+        ok = isinstance(x, (list, tuple)) and len(x) == 3 and all(
+            isinstance(c, (int, float)) and not isinstance(c, bool) and np.isfinite(c) for c in x)
+        if not ok:
+            raise LessonError(f"{where}.{k}: {x!r} is not 3 finite numbers (m)"[:200])
+        out.append(tuple(float(c) for c in x))
+    return tuple(out)
+
+
+def check_placeholders(caption: str, where: str, n_steps: int | None = None):
+    """Every placeholder of `caption` names a field (with a muscle where it needs one) and, with `n_steps`,
+    a step that exists."""
     for f, muscle, at in PLACEHOLDER.findall(caption):
         if f not in FIELDS:
             raise LessonError(f"{where}: placeholder {{{f}}}: unknown field (use {', '.join(FIELDS)})")
         if (muscle == "") != (f == "foot_position"):
             raise LessonError(f"{where}: placeholder {{{f}}}: " + ("takes no muscle" if muscle else "needs a muscle, e.g. {" + f + ":soleus_r}"))
-        if at and not 1 <= int(at) <= n_steps:
+        if at and n_steps is not None and not 1 <= int(at) <= n_steps:
             raise LessonError(f"{where}: placeholder @{at}: there are steps 1..{n_steps}")
 
 
@@ -146,7 +166,7 @@ def parse_lesson(data, path: str = "<lesson>") -> Lesson:
     steps_in = data.get("steps")
     if not isinstance(steps_in, list) or not steps_in:
         raise LessonError(f"{path}: steps: expected a non-empty list of steps")
-    steps, posture, options, quantity, muscle = [], None, Options(), None, None
+    steps, posture, options, quantity, muscle, camera = [], None, Options(), None, None, None
     for k, s in enumerate(steps_in, 1):
         where = f"{path}: steps[{k}]"
         if not isinstance(s, dict):
@@ -156,8 +176,10 @@ def parse_lesson(data, path: str = "<lesson>") -> Lesson:
         options = _options(s.get("options"), f"{where}.options", options)
         quantity = _text(s.get("quantity"), f"{where}.quantity") if "quantity" in s or quantity is None else quantity
         muscle = _text(s.get("muscle"), f"{where}.muscle") if "muscle" in s or muscle is None else muscle
+        if s.get("camera") is not None:
+            camera = camera_of(s["camera"], f"{where}.camera")
         caption = _text(s.get("caption"), f"{where}.caption")
-        _placeholders(caption, f"{where}.caption", len(steps_in))
+        check_placeholders(caption, f"{where}.caption", len(steps_in))
         predict = None
         if s.get("predict") is not None:
             p = s["predict"]
@@ -170,7 +192,7 @@ def parse_lesson(data, path: str = "<lesson>") -> Lesson:
             predict = Predict(_text(p.get("question"), f"{where}.predict.question"),
                               _text(p.get("quantity", quantity), f"{where}.predict.quantity"), answer)
         steps.append(Step(_text(s.get("title"), f"{where}.title", required=False) or f"Step {k}",
-                          posture, options, quantity, muscle, caption, predict))
+                          posture, options, quantity, muscle, caption, predict, camera))
     return Lesson(title, _text(data.get("summary"), f"{path}: summary", False),
                   _text(data.get("source"), f"{path}: source", False), _text(data.get("model"), f"{path}: model", False),
                   tuple(steps), path)

@@ -145,3 +145,43 @@ def test_mirror_follows_the_trial_frame(gait2354):
     student.mirror(teacher.shared_view())
     assert student.frame == 40 and frames == [40] and not errors
     assert tuple(student.view.result.postures[0]) == tuple(teacher.view.result.postures[0])
+
+
+def test_a_lesson_written_from_the_tabs_views(gait2354):
+    from explorer.teaching import lesson_writer
+    from explorer.teaching.lessons import LessonError, Predict
+
+    st, errors = make(gait2354)
+    seen, cams = [], []
+    st.subscribe("draft", lambda d: seen.append(len(d)))
+    st.subscribe("camera", cams.append)
+    cam = ((0.1, 0.8, 2.5), (0.05, 0.7, 0.1), (0.0, 1.0, 0.0))
+    st.set_posture((-25, 90, -90, 0))
+    st.add_step("Feet back: {support:rect_fem_r}.", camera=cam)
+    st.set_options(welded_foot=True)
+    st.set_quantity("Progression potential")
+    st.select("vas_int_r")
+    st.set_posture((-5, 90, -90, -20))
+    st.add_step("Forward: {progression:vas_int_r}.", "Forward", predict=Predict("Which?", "Progression potential",
+                                                                                "largest"))
+    with pytest.raises(LessonError, match="muscle 'biceps_r' is not in this model"):
+        st.add_step("{support:biceps_r}")
+    st.add_step("A third.")
+    st.move_step(2, -2)
+    assert [s.caption for s in st.draft] == ["A third.", "Feet back: {support:rect_fem_r}.", "Forward: {progression:vas_int_r}."]
+    st.delete_step(0)
+    with pytest.raises(LessonError, match="step 3: the lesson has steps 1..2"):
+        st.delete_step(2)
+    assert seen == [1, 2, 3, 3, 2]
+    s1, s2 = st.draft
+    assert s1.posture == (0.0, -25.0, 90.0, -90.0, 0.0) and s1.quantity == "Support potential" and s1.camera == cam
+    assert s2.options.welded_foot and s2.muscle == "vas_int_r" and s2.camera == cam and s2.predict.question == "Which?"
+    lesson = st.draft_lesson("Mine")
+    back = lessons.loads(lesson_writer.dumps(lesson), "mine.yaml")
+    assert back.steps == lesson.steps and back.model == "gait2354"
+    st.preview_draft("Mine")  # the draft stepped through like a lesson file
+    assert st.lesson.lesson.title == "Mine" and st.posture == (-25.0, 90.0, -90.0, 0.0) and not st.options.welded_foot
+    assert cams == [cam] and "{" not in st.caption
+    st.lesson_step(+1)
+    assert st.options.welded_foot and st.selected == "vas_int_r" and st.quantity == "Progression potential"
+    assert not errors
