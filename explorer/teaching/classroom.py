@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 from typing import Callable
 
 from explorer.dynamics.evaluation import Options
+from explorer.teaching.class_results import clean_label
 
 log = logging.getLogger("explorer.teaching.classroom")
 
@@ -58,6 +59,7 @@ class _Member:
     on_view: Callable[[View], None]
     on_status: Callable[[Status], None]
     address: str = ""
+    label: str = ""  # the anonymous label this tab chose (the class's results name students by it only)
     following: bool = False
     bad_codes: int = 0
     pending_view: View | None = None
@@ -82,13 +84,15 @@ class Classroom:
         self._presenter = None
         self._view: View | None = None
         self._poll = None
+        self._asked: list = []  # every poll of the present presenter's session (its results), gone with it
         self._lock = threading.RLock()
         self._pool = ThreadPoolExecutor(workers, thread_name_prefix="classroom") if workers else None
 
     # ------------------------------------------------------------ membership
-    def join(self, client, on_view: Callable[[View], None], on_status: Callable[[Status], None], address: str = ""):
+    def join(self, client, on_view: Callable[[View], None], on_status: Callable[[Status], None], address: str = "",
+             label: str = ""):
         with self._lock:
-            self._members[client] = _Member(on_view, on_status, address or "")
+            self._members[client] = _Member(on_view, on_status, address or "", clean_label(label))
             claim = (self.presenter_from_loopback and self._presenter is None
                      and (address or "").split("%")[0] in LOOPBACK)
             if claim:
@@ -101,7 +105,7 @@ class Classroom:
         with self._lock:
             self._members.pop(client, None)
             if self._presenter == client:
-                self._presenter = self._poll = None  # an open question ends with its presenter
+                self._end_session()  # an open question ends with its presenter
         self._notify_all()
 
     def claim(self, client, code: str) -> bool:
@@ -115,6 +119,8 @@ class Classroom:
             if not hmac.compare_digest(given.encode(), self.code.encode()):
                 m.bad_codes += 1
                 return False
+            if self._presenter != client:
+                self._end_session()
             self._presenter = client
             m.following = False
         self._notify_all()
@@ -123,8 +129,27 @@ class Classroom:
     def resign(self, client):
         with self._lock:
             if self._presenter == client:
-                self._presenter = self._poll = None
+                self._end_session()
         self._notify_all()
+
+    def _end_session(self):
+        """The presenter's session ends (left, resigned, taken over): its question and its results go."""
+        self._presenter = self._poll = None
+        self._asked = []
+
+    def set_label(self, client, label: str) -> str:
+        """The anonymous label a tab chose for the results (cleaned; picks made later carry it)."""
+        with self._lock:
+            m = self._members.get(client)
+            if m is None:
+                return ""
+            m.label = clean_label(label)
+            return m.label
+
+    def results(self, client) -> tuple:
+        """The polls asked in this presenter's session, oldest first: for the presenter only."""
+        with self._lock:
+            return tuple(self._asked) if self.is_presenter(client) else ()
 
     def is_presenter(self, client) -> bool:
         return self._presenter is not None and self._presenter == client
@@ -180,6 +205,8 @@ class Classroom:
         with self._lock:
             if not self.is_presenter(client):
                 return False
+            if poll is not None and not any(p is poll for p in self._asked):
+                self._asked.append(poll)
             self._poll = poll
         self._notify_all()
         return True
@@ -193,7 +220,7 @@ class Classroom:
         with self._lock:
             if self._poll is None or client not in self._members or self.is_presenter(client):
                 return False
-            self._poll.pick(client, muscle)
+            self._poll.pick(client, muscle, self._members[client].label or None)
         self._notify_all()
         return True
 

@@ -53,29 +53,47 @@ class PollView:
 
 
 class Poll:
-    def __init__(self, question: str, quantity: str, choices, answer: str = "largest"):
+    """One question. `posture` (theta0..tilt, deg) and `values` ((M,) of `quantity` there, for the choices'
+    muscles in `muscles` order, `exclude` as in correct_answer) if given: the model's answer is known from the
+    moment it is asked (`expected`), and the reveal names it from those values. Each pick keeps the
+    anonymous label its tab chose; the poll keeps its picks once it has ended (the class's results)."""
+
+    def __init__(self, question: str, quantity: str, choices, answer: str = "largest", posture=None, values=None,
+                 muscles=None, exclude=None):
         if answer not in ANSWERS:
             raise InputError(f"answer {answer!r}: use one of {', '.join(ANSWERS)}")
         self.question = str(question)[:300]
         self.quantity = quantity
         self.choices = tuple(choices)
         self.answer = answer
+        self.posture = None if posture is None else tuple(float(x) for x in posture)
+        self._at = None if values is None else (np.asarray(values, float).copy(), list(muscles), exclude)
+        self.expected = None if values is None else correct_answer(values, list(muscles), answer, exclude)
         self._picks: dict[object, str] = {}
+        self._labels: dict[object, str] = {}
         self._reveal: Reveal | None = None
         self._lock = threading.Lock()
 
-    def pick(self, client, muscle: str):
-        """A student's pick (changing it before the reveal is allowed; after the reveal it is refused)."""
+    def pick(self, client, muscle: str, label: str | None = None):
+        """A student's pick (changing it before the reveal is allowed; after the reveal it is refused), under
+        the anonymous `label` the student's tab chose."""
         if not isinstance(muscle, str) or muscle not in self.choices:
             raise InputError(f"pick {str(muscle)[:60]!r}: not one of the poll's muscles")
         with self._lock:
             if self._reveal is not None:
                 raise InputError("the answer has been revealed: picks are closed")
             self._picks[client] = muscle
+            self._labels[client] = label or f"student {list(self._picks).index(client) + 1}"
 
     def forget(self, client):
         with self._lock:
             self._picks.pop(client, None)
+            self._labels.pop(client, None)
+
+    def picks(self) -> tuple[tuple[str, str], ...]:
+        """(label, muscle) of every pick, in the order the students first picked."""
+        with self._lock:
+            return tuple((self._labels[c], m) for c, m in self._picks.items())
 
     def histogram(self) -> tuple[tuple[str, int], ...]:
         """(muscle, picks), most picked first, then in the choices' order; only muscles someone picked."""
@@ -84,8 +102,13 @@ class Poll:
         counts = {m: picks.count(m) for m in self.choices if m in picks}
         return tuple(sorted(counts.items(), key=lambda kv: (-kv[1], self.choices.index(kv[0]))))
 
-    def reveal(self, values, muscles, exclude=None) -> Reveal:
-        """Close the picks and name the answer from the quantity's values at the presenter's posture."""
+    def reveal(self, values=None, muscles=None, exclude=None) -> Reveal:
+        """Close the picks and name the answer from the quantity's values at the presenter's posture (by
+        default: those the poll was asked with)."""
+        if values is None:
+            if self._at is None:
+                raise ValueError("no values to reveal the answer from")
+            values, muscles, exclude = self._at
         right = correct_answer(values, list(muscles), self.answer, exclude)
         hist = self.histogram()
         with self._lock:

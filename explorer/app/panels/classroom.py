@@ -1,12 +1,15 @@
 """Classroom: become the presenter (with the server's code), or follow the presenter and leave to explore alone;
-predict, then reveal. The hub (explorer.teaching.classroom) is plain Python; this panel joins it for the tab, publishes
-the presenter's view and applies the presenter's view to a follower's state through the state's methods."""
+predict, then reveal; and the class's results (every question asked, each pick under the anonymous label its
+tab chose: the share right per question and a CSV, for the presenter only). The hub is plain Python
+(explorer.teaching.classroom); this panel joins it for the tab, publishes the presenter's view and applies the
+presenter's view to a follower's state through the state's methods."""
 
 from __future__ import annotations
 
 from explorer.teaching.predict_reveal import ANSWERS, Poll
 from explorer.teaching.classroom import View
 from explorer.analyses.quantities import QUANTITIES
+from explorer.teaching.class_results import new_label, shares_markdown, to_csv
 
 DEFAULT_QUESTION = "Which muscle will have the largest value here?"
 
@@ -50,6 +53,8 @@ class ClassroomPanel:
             self.status = gui.add_markdown("")
             self.follow = gui.add_button("Follow the presenter", visible=False)
             self.alone = gui.add_button("Explore alone", visible=False)
+            self.label = gui.add_text("Your label (anonymous)", new_label(),
+                                      hint="the presenter's results name your picks by this label only")
             self.poll_md = gui.add_markdown("")
             self.pick = gui.add_dropdown("Your pick", tuple(state.muscles), initial_value=state.selected, visible=False)
             self.pick_btn = gui.add_button("Pick", visible=False)
@@ -64,6 +69,9 @@ class ClassroomPanel:
                     self.reveal = gui.add_button("Reveal")
                     self.end = gui.add_button("End the question")
                     self.hist = gui.add_markdown("")
+                with gui.add_folder("Class results", expand_by_default=False):
+                    self.results = gui.add_markdown("")
+                    self.download = gui.add_button("Download results (.csv)")
         self.follow.on_click(lambda _: report.guard("Follow", hub.follow, self.id))
         self.alone.on_click(lambda _: report.guard("Explore alone", hub.unfollow, self.id))
         self.present.on_click(lambda _: report.guard("Present", self._claim))
@@ -72,6 +80,8 @@ class ClassroomPanel:
         self.ask.on_click(lambda _: report.guard("Ask the class", self._ask))
         self.reveal.on_click(lambda _: report.guard("Reveal", self._reveal))
         self.end.on_click(lambda _: report.guard("End the question", hub.set_poll, self.id, None))
+        self.label.on_update(lambda _: report.guard("Label", self._on_label))
+        self.download.on_click(lambda _: report.guard("Download results", self._download))
         for ev in ("view", "frame", "caption"):
             state.subscribe(ev, lambda *_: self._publish())
         state.subscribe("lesson", self._on_lesson)
@@ -81,7 +91,7 @@ class ClassroomPanel:
 
     def start(self):
         """Join the classroom once the tab is built (its status arrives from the hub's thread)."""
-        self.hub.join(self.id, self._on_view, self._on_status, self._address)
+        self.hub.join(self.id, self._on_view, self._on_status, self._address, self.label.value)
 
     # ------------------------------------------------------------ presenter
     def _claim(self):
@@ -109,19 +119,36 @@ class ClassroomPanel:
             self.question.value, self.answer.value = p.question, p.answer
 
     def _ask(self):
-        res = self.state.view.result
+        """The question, at the presenter's posture: the model's answer there is kept with it (revealed later)."""
+        if not self.hub.is_presenter(self.id):
+            raise ValueError("only the presenter asks the class")
+        view, quantity = self.state.view, self.state.quantity
+        res = view.result
         choices = [m for m, t in zip(res.muscles, res.trunk) if not t]
-        if not self.hub.set_poll(self.id, Poll(self.question.value, self.state.quantity, choices, self.answer.value)):
+        q = QUANTITIES[quantity]
+        values = view.values if view.quantity.label == q.label else q.of(res, view.model)[0]
+        poll = Poll(self.question.value, quantity, choices, self.answer.value, posture=res.postures[0],
+                    values=values, muscles=res.muscles, exclude=res.trunk)
+        if not self.hub.set_poll(self.id, poll):
             raise ValueError("only the presenter asks the class")
 
     def _reveal(self):
-        poll, view = self.hub.poll, self.state.view
+        poll = self.hub.poll
         if poll is None or not self.hub.is_presenter(self.id):
             raise ValueError("no open question of yours to reveal")
-        q = QUANTITIES[poll.quantity]
-        values = view.values if view.quantity.label == q.label else q.of(view.result, self.state.model)[0]
-        poll.reveal(values, view.result.muscles, exclude=view.result.trunk)
+        poll.reveal()  # from the values at the posture it was asked at
         self.hub.set_poll(self.id, poll)
+
+    def _on_label(self):
+        got = self.hub.set_label(self.id, self.label.value)
+        if got != self.label.value:
+            self.label.value = got
+
+    def _download(self):
+        polls = self.hub.results(self.id)
+        if not polls:
+            raise ValueError("no question asked yet in this session (the presenter's results only)")
+        self.client.send_file_download("class-results.csv", to_csv(polls).encode("utf-8"), save_immediately=True)
 
     # ------------------------------------------------------------ follower (the hub's delivery thread)
     def _on_view(self, v: View):
@@ -147,7 +174,7 @@ class ClassroomPanel:
         self.alone.visible = st.following
         self.present.visible = self.code.visible = not presenting
         self.resign.visible = presenting
-        for h in (self.question, self.answer, self.ask, self.reveal, self.end, self.hist):
+        for h in (self.question, self.answer, self.ask, self.reveal, self.end, self.hist, self.download):
             h.visible = presenting
         pv = st.poll
         student_open = pv is not None and pv.reveal is None and not presenting
@@ -161,6 +188,10 @@ class ClassroomPanel:
             "" if pv is None else f"**{pv.question}** ({'revealed' if pv.reveal else 'open'})")
         poll = self.hub.poll
         self.hist.content = histogram_text(poll.histogram(), pv.picks, st.followers) if presenting and poll else ""
+        self.label.visible = not presenting
+        text = shares_markdown(self.hub.results(self.id)) if presenting else ""
+        if self.results.content != text:
+            self.results.content = text
 
     def close(self):
         self.hub.leave_classroom(self.id)
