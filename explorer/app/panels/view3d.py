@@ -54,8 +54,10 @@ class ViewPanel:
 
     def _rebuild(self, view):
         """The scene's bones and muscle buffer for the view's model (before its first view is drawn)."""
-        res = view.result
-        self.scene.set_model(meshes_for(self.state.caches.get(view.model), res.bodies), len(sagittal_muscles(res)[0]))
+        res, s = view.result, self.state
+        # the tab's own cache holds the model's meshes (Caches.get of an evicted model would make them again)
+        cache = s.cache if s.cache.model is view.model else s.caches.get(view.model)
+        self.scene.set_model(meshes_for(cache, res.bodies), len(sagittal_muscles(res)[0]))
         self._model = view.model
         self.scene.set_bones_visible(self.bones.value)
         self.scene.set_bones_opaque(self.opaque.value)
