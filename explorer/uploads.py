@@ -25,7 +25,8 @@ from explorer.errors import InputError, ModelError
 from explorer.osim.model import Model
 
 MAX_BYTES = 20 * 2**20  # an .osim of the bundled kind is ~0.5 MB
-SECONDS = 30.0  # reading, meshes and one evaluation, in the child process
+SECONDS = 30.0  # reading, meshes and one evaluation, in the child process (counted once it is ready)
+START_SECONDS = 180.0  # the child's start: a fork of the preloaded forkserver (the first one imports and warms up)
 CACHE_ENTRIES = 4
 PARALLEL = 2  # child processes at once; further uploads wait for a slot (within their own time limit)
 CHECK_POSTURE = ((0.0, 90.0, -90.0, 0.0),)  # the paper's seated posture: a model must evaluate there
@@ -89,7 +90,8 @@ def _context():
     with _ctx_lock:
         if _ctx is None:
             _ctx = multiprocessing.get_context("forkserver")
-            _ctx.set_forkserver_preload(["explorer.uploads"])
+            # the readers fork from a process that holds the explorer and its compiled loops already
+            _ctx.set_forkserver_preload(["explorer.uploads", "explorer.dynamics.warm"])
         return _ctx
 
 
@@ -119,6 +121,7 @@ def _stance_job(path: str, time):
 
 def _child(conn, job, path: str, args):
     try:
+        conn.send(("ready",))  # the time limit counts from here: the file's own reading, not the start-up
         conn.send(("ok", job(path, *args)))
     except (ModelError, InputError) as e:
         conn.send(("refused", str(e).splitlines()[0] if str(e) else type(e).__name__))
@@ -191,13 +194,18 @@ def _run(job, name, data, seconds, error, args):
         proc.start()
         child.close()
         try:
-            msg = parent.recv() if parent.poll(seconds) else None
+            # a busy machine may be slow to start the reader: that is not the file's doing
+            msg = parent.recv() if parent.poll(START_SECONDS) else ("not started",)
+            if msg == ("ready",):
+                msg = parent.recv() if parent.poll(seconds) else None
         except EOFError:  # the child died (e.g. out of memory)
             msg = ("refused", "the reader stopped before finishing (file too complex?)")
         finally:
             parent.close()
         if msg is None:
             raise error(f"{name}: reading took longer than {seconds:.0f} s; refused")
+        if msg == ("not started",):
+            raise error(f"{name}: the server is too busy to start a reader (none within {START_SECONDS:.0f} s); try again")
         if msg[0] != "ok":
             why = msg[1].replace(str(path), name).replace(str(folder), "")
             raise error(why if why.startswith(name) else f"{name}: {why}")

@@ -1,6 +1,7 @@
 """explorer.jit.jit: numba's on-disk cache where it can write, an in-memory compile where not."""
 
 import numpy as np
+import pytest
 
 from explorer import jit as compiled
 
@@ -29,3 +30,62 @@ def test_wrap_kernels_are_cached_on_disk_where_writable():
     from explorer.paths.wrap import rounds as wrap_rounds
 
     assert wrap_rounds.wrap_rows._cache.__class__.__name__ == "FunctionCache"
+
+
+def test_cache_entries_are_saved_and_loaded_under_the_folders_lock():
+    from explorer.paths.wrap import rounds as wrap_rounds
+
+    entries = wrap_rounds.wrap_rows._cache._cache_file
+    assert entries.save.__name__ == "locked_save" and entries.load.__name__ == "locked_load"
+
+
+def test_an_edited_kernel_file_clears_the_packages_numba_cache(tmp_path, monkeypatch):
+    """The stamp covers every file holding a compiled loop: a changed helper file clears them all."""
+    pkg = tmp_path / "explorer"
+    (pkg / "paths" / "__pycache__").mkdir(parents=True)
+    (pkg / "__pycache__").mkdir()
+    helper = pkg / "paths" / "helpers.py"
+    helper.write_text("from explorer.jit import jit\n")
+    (pkg / "other.py").write_text("x = 1\n")
+    cached = pkg / "paths" / "__pycache__" / "helpers.f-1.py311.nbi"
+    monkeypatch.setattr(compiled, "_PACKAGE", pkg)
+    compiled._refresh()
+    assert (pkg / "__pycache__" / "kernels.stamp").is_file()
+    cached.write_bytes(b"index")
+    compiled._refresh()  # nothing changed: the cache stays
+    assert cached.exists()
+    (pkg / "other.py").write_text("x = 2\n")  # not a kernel file
+    compiled._refresh()
+    assert cached.exists()
+    helper.write_text("from explorer.jit import jit\n# edited\n")
+    compiled._refresh()
+    assert not cached.exists()
+
+
+@pytest.mark.slow
+def test_two_processes_compiling_two_signatures_at_once_leave_a_sound_cache(tmp_path):
+    """Without the lock, two processes saving one function's first two overloads at once can leave the
+    index naming the other's data file; each process here compiles one signature, both at once, again
+    and again on a fresh cache, and a third then loads both and gets the right answers."""
+    import subprocess
+    import sys
+
+    from tests.support import ROOT
+
+    (tmp_path / "kern.py").write_text(
+        "from explorer.jit import jit\n\n@jit\ndef twice(x):\n    s = x[0] * 0\n"
+        "    for v in x:\n        s += 2 * v\n    return s\n")
+    run = ("import sys, numpy as np, kern\n"
+           "x = np.arange(5, dtype=sys.argv[1])\n"
+           "print(repr(kern.twice(x)))\n")
+    env = {**__import__("os").environ, "PYTHONPATH": f"{tmp_path}:{ROOT}"}
+    for _ in range(3):
+        for f in (tmp_path / "__pycache__").glob("kern.*.nb[ic]"):
+            f.unlink()
+        ps = [subprocess.Popen([sys.executable, "-c", run, dt], cwd=tmp_path, env=env, stdout=subprocess.PIPE, text=True)
+              for dt in ("int64", "float64")]
+        outs = [p.communicate(timeout=120)[0].strip() for p in ps]
+        assert outs == ["20", "20.0"]
+        check = [subprocess.run([sys.executable, "-c", run, dt], cwd=tmp_path, env=env, capture_output=True,
+                                text=True, timeout=120).stdout.strip() for dt in ("int64", "float64")]
+        assert check == ["20", "20.0"]
