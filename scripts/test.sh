@@ -3,8 +3,24 @@
 #   - Debian's chromium for the browser tests (Playwright drives /usr/bin/chromium; no browser download)
 #   - the package with its test extras
 #   - OpenSim 4.6, the oracle for the live comparisons (skipped, not failed, where it cannot install)
+#
+#   bash scripts/test.sh            everything
+#   bash scripts/test.sh --quick    all but the browser, live OpenSim and load tests (-m "not e2e and not
+#                                   opensim and not slow"); no chromium or OpenSim install
+# Any other arguments go to pytest.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+
+quick=0
+args=()
+for a in "$@"; do
+    if [ "$a" = "--quick" ]; then quick=1; else args+=("$a"); fi
+done
+if [ "$quick" = 1 ]; then
+    python -m pip install -q --disable-pip-version-check -e ".[test]"
+    python -c "import explorer.dynamics.warm"  # compile (or load) the numba loops once, before the tests
+    exec python -m pytest -q -m "not e2e and not opensim and not slow" ${args[@]+"${args[@]}"}
+fi
 
 if [ ! -x /usr/bin/chromium ]; then
     SUDO=""; [ "$(id -u)" -eq 0 ] || SUDO="sudo"
@@ -14,4 +30,5 @@ fi
 python -m pip install -q --disable-pip-version-check -e ".[test]"
 python -m pip install -q --disable-pip-version-check "opensim>=4.6" \
     || echo "note: opensim could not be installed here; live OpenSim comparisons will be skipped"
-python -m pytest -q "$@"
+python -c "import explorer.dynamics.warm"  # compile (or load) the numba loops once, before the tests
+python -m pytest -q ${args[@]+"${args[@]}"}
