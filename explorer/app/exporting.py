@@ -9,6 +9,7 @@ import logging
 
 import numpy as np
 from PIL import Image
+from explorer.figures import muscle_paths
 
 log = logging.getLogger("explorer.app")
 
@@ -76,7 +77,7 @@ def body_points(res, mesh_cache, plane_z: float, frame: int = 0, per_body: int =
     each bone mesh, the muscle path points, the 4-link joints and COMs (drawn in the plane z = plane_z)."""
     pts = [np.c_[res.planar.joints[frame], np.full(len(res.planar.joints[frame]), plane_z)],
            np.c_[res.planar.link_com[frame], np.full(len(res.planar.link_com[frame]), plane_z)]]
-    pts.append(res.drawn_paths[0][frame])
+    pts.append(muscle_paths.drawn_paths(res)[0][frame])
     for bi, b in enumerate(res.bodies):
         m = mesh_cache.get(b)
         if m is None:

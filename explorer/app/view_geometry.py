@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from explorer.osim.meshes import body_meshes
+from explorer.figures import muscle_paths
 
 PLANE_Z = 0.2  # the 4-link model is drawn in this sagittal plane, in front of the right leg (camera at +Z)
 CAMERA_FOV = np.radians(40.0)
@@ -102,12 +103,12 @@ def meshes_for(cache, bodies) -> dict:
 
 
 def sagittal_muscles(res, i=0):
-    """(S, 2, 3) segments of every muscle path at posture i as drawn (`Result.drawn_paths`: with a
+    """(S, 2, 3) segments of every muscle path at posture i as drawn (`muscle_paths.drawn_paths`: with a
     wrapping model's tangent points) with a fixed count per model: an inactive (conditional) path
     point or an unused wrap slot sits on a neighbour, so its segments have zero length instead of
     disappearing (the line buffer keeps its length); and (S,) the muscle index of each segment.
     Every muscle at once (no loop over muscles: this runs on every posture update of every tab)."""
-    points, start = res.drawn_paths
+    points, start = muscle_paths.drawn_paths(res)
     pts = points[i].astype(np.float32)
     start = np.asarray(start, int)
     muscle = np.repeat(np.arange(len(start)), np.diff(np.append(start, pts.shape[0])))  # of each point

@@ -7,7 +7,6 @@ arms -> the 4-link model at that posture -> M, J, R -> M^-1 R and J M^-1 R.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from functools import cached_property, lru_cache
 from typing import Iterator
 
 import numpy as np
@@ -19,6 +18,7 @@ from explorer.dynamics import planar
 from explorer.dynamics import potentials
 from explorer.dynamics import posture
 from explorer.dynamics import sagittal_model as sagittal
+from explorer.dynamics.compiled_model import CompiledModel, as_compiled, right_side_muscles  # noqa: F401
 from explorer.dynamics.contact import Contact
 from explorer.errors import InputError
 from explorer.osim.model import Model
@@ -69,49 +69,10 @@ class Result:
     body_transforms: np.ndarray  # (N, B, 4, 4) ground, pivot at the origin
     path_start: np.ndarray  # (M,) first path point of each muscle
     trunk: np.ndarray  # (M,) bool: acts inside the rigid HAT (zero potential by construction)
-    # (skeleton, path set): what places the path points, computed on first access (`path_points`).
-    path_source: tuple = field(default=(), repr=False)
-
-    @cached_property
-    def _path_geometry(self) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
-        sk, ps = self.path_source
-        n = len(self.coordinates)
-        poses = kinematics.Poses(self.body_transforms, np.zeros((n, 0, 3)), np.zeros((n, 0, 3)),
-                                 np.zeros((len(sk.bodies), 0), bool))
-        geom = muscles.muscle_geometry(sk, ps, poses, self.coordinates, ())
-        return geom.points, geom.active, geom.wrapped_points
-
-    @property
-    def path_points(self) -> np.ndarray:
-        """(N, P, 3) every muscle's path points in ground, pivot at the origin; an inactive point
-        sits on the active point before it. Drawing only: computed on first access."""
-        return self._path_geometry[0]
-
-    @property
-    def path_active(self) -> np.ndarray:
-        """(N, P) bool: the path point is on the path at that posture."""
-        return self._path_geometry[1]
-
-    @property
-    def drawn_paths(self) -> tuple[np.ndarray, np.ndarray]:
-        """Every muscle's path as drawn: (N, S, 3) points in ground, pivot at the origin, and (M,)
-        each muscle's first slot. A wrapping model's paths include the wrap tangent points where a
-        wrap object is on the path; S is fixed per model, so an inactive point, an unused wrap slot
-        or a muscle's trailing slots sit on a neighbour (zero-length segments). Drawing only."""
-        points, _, wrapped = self._path_geometry
-        if wrapped is None:
-            return points, self.path_start
-        return wrapped, self.path_source[1].extended_start
-
-    def drawn_path(self, i: int, muscle: str) -> np.ndarray:
-        """(K, 3) one muscle's drawn path at posture i (see `drawn_paths`), repeated points dropped."""
-        points, start = self.drawn_paths
-        m = self.muscles.index(muscle)
-        end = start[m + 1] if m + 1 < len(start) else points.shape[1]
-        p = points[i, start[m]:end]
-        keep = np.ones(len(p), bool)
-        keep[1:] = np.any(p[1:] != p[:-1], axis=1)
-        return p[keep]
+    compiled: CompiledModel = field(repr=False)  # what computed it (the model, its skeleton and paths)
+    # (points, active, wrapped points) in ground when the direct computation placed them on the way (fewer
+    # than GROUPED_FROM postures), else None: drawing data (explorer.figures.muscle_paths), not physics
+    path_geometry: tuple | None = field(default=None, repr=False)
 
     @property
     def support(self) -> np.ndarray:
@@ -123,45 +84,17 @@ class Result:
         """(N, M) horizontal (anterior) COM acceleration per newton."""
         return self.task_potentials[:, 0]
 
-    def muscle_path(self, i: int, muscle: str) -> np.ndarray:
-        """(K, 3) the active path points of one muscle at posture i."""
-        m = self.muscles.index(muscle)
-        end = self.path_start[m + 1] if m + 1 < len(self.muscles) else self.path_points.shape[1]
-        sl = slice(self.path_start[m], end)
-        return self.path_points[i, sl][self.path_active[i, sl]]
 
-
-def right_side_muscles(model: Model) -> list[str]:
-    return [m.name for m in model.muscles if m.name.endswith("_r")]
-
-
-@lru_cache(maxsize=16)
-def _compiled(model: Model):
-    sm = sagittal.sagittal_model(model)
-    sk = kinematics.skeleton(model, sm.bodies)
-    names = right_side_muscles(model)
-    if not names:
-        raise InputError(f"{model.name}: no right-side (*_r) muscles")
-    ps = muscles.path_set(sk, names)
-    mapping = sm.mapping
-    cols = [sk.coordinate_index(c) for c in mapping.coordinates]
-    ranges = np.array([model.coordinates[c].range for c in mapping.coordinates])
-    # A trunk muscle's points are all on the HAT's bodies: it only spans the lumbar joint.
-    hat = {sk.index(b) for b in sm.links[3]}
-    trunk = np.array([set(ps.body[ps.start[m]:(ps.start[m + 1] if m + 1 < len(names) else len(ps.body))]) <= hat
-                      for m in range(len(names))])
-    # Moment arms about hip, knee, ankle, lumbar (muscles.MOMENT_ARM_COORDINATES' order).
-    wrt = tuple(mapping.coordinates[i] for i in (2, 1, 0, 3))
-    return sk, ps, cols, ranges, trunk, planar.foot_landmarks(model), sm, wrt
-
-
-def evaluate(model: Model, postures, pivot: str = "B", bilateral: bool = False, welded_foot: bool = False,
-             options: Options | None = None, paths: bool = True) -> Result:
+def evaluate(model: Model | CompiledModel, postures, pivot: str = "B", bilateral: bool = False,
+             welded_foot: bool = False, options: Options | None = None, paths: bool = True) -> Result:
     """Potentials of every right-side muscle at N postures ((N, 4) theta1..3 + pelvic tilt, or
-    (N, 5) with theta0 first; degrees). The muscle path points (drawing only) are computed on
-    first access of `Result.path_points`; `paths` is accepted for compatibility and changes nothing."""
+    (N, 5) with theta0 first; degrees), for a Model or its CompiledModel. The muscle path points
+    (drawing only) are explorer.figures.muscle_paths'; `paths` is accepted for compatibility and
+    changes nothing."""
     opts = options or Options(pivot, bilateral, welded_foot)
-    sk, ps, cols, ranges, trunk, landmarks, sm, wrt = _compiled(model)
+    cm = as_compiled(model)
+    sk, ps, cols, ranges, trunk, landmarks, sm, wrt = (cm.skeleton, cm.paths, list(cm.columns), cm.ranges, cm.trunk,
+                                                       cm.landmarks, cm.sagittal, cm.moment_arm_coordinates)
     mapping = sm.mapping
     p = posture.as_postures(postures)
     angles, ankle_rates = sagittal.coordinates_and_ankle_rates(sm, p)
@@ -199,11 +132,10 @@ def evaluate(model: Model, postures, pivot: str = "B", bilateral: bool = False, 
         lengths=lengths, moment_arms=arms, mass_matrix=mm, com_jacobian=jac,
         generalized_forces=r, joint_potentials=jp, task_potentials=potentials.task_potentials(jac, jp),
         com=planar.whole_body_com(pm), foot_position=planar.foot_position(pm), planar=pm, bodies=sk.bodies,
-        body_transforms=transforms, path_start=ps.start, trunk=trunk, path_source=(sk, ps),
+        body_transforms=transforms, path_start=ps.start, trunk=trunk, compiled=cm,
+        path_geometry=None if points is None else (points + shift3[:, None], active,
+                                                   None if wrapped is None else wrapped + shift3[:, None]),
     )
-    if points is not None:  # a by-product of the direct computation: kept, not recomputed
-        res.__dict__["_path_geometry"] = (points + shift3[:, None], active,
-                                          None if wrapped is None else wrapped + shift3[:, None])
     return res
 
 

@@ -16,7 +16,6 @@ distal to it is z x (p - joint_j). Eq. 5 then gives the mass matrix for any link
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import lru_cache
 
 import numpy as np
 
@@ -27,6 +26,7 @@ from explorer.paths.kinematics import Poses, Skeleton
 from explorer.osim.meshes import body_meshes
 from explorer.osim.model import Model
 from explorer.dynamics.sagittal_model import HEEL_BODY, TOE_BODY, sagittal_model
+from explorer.memo import per_instance
 
 LINK_NAMES = ("foot", "shank", "thigh", "HAT")
 JOINT_NAMES = ("pivot", "A", "K", "H")
@@ -38,7 +38,7 @@ class FootLandmarks:
     toe: np.ndarray  # T, (3,) in the toes frame: (max x, min y, 0) of the toes mesh box
 
 
-@lru_cache(maxsize=16)
+@per_instance
 def foot_landmarks(model: Model) -> FootLandmarks:
     """The heel (calcn) and toe (toes) points from the bounding boxes of their bone meshes."""
     def box(body):
@@ -64,7 +64,7 @@ class _MassProperties:
     point_local: np.ndarray  # (B + 3, 3) each body's COM, then the ankle, knee and hip centres
 
 
-@lru_cache(maxsize=32)
+@per_instance
 def _mass_properties(sk: Skeleton, bilateral: bool) -> _MassProperties:
     sm = sagittal_model(sk.model)
     link_of = {b: i for i, link in enumerate(sm.links) for b in link}

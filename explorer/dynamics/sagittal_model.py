@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import weakref
 from dataclasses import dataclass
-from functools import lru_cache
 
 import numpy as np
 
@@ -34,6 +33,7 @@ from explorer.errors import ModelError
 from explorer.paths.kinematics import Poses, Skeleton
 from explorer.osim.model import Model
 from explorer.dynamics.posture import OPENSIM_COLUMNS, SagittalMapping, opensim_angles, sagittal_angles
+from explorer.memo import per_instance
 
 # The bodies the 4-link model is built from (Delp's and Rajagopal's names): the root body of each
 # leg link (its joint: ankle, knee, hip), the HAT's pelvis and torso, the foot's heel and toe bodies.
@@ -74,7 +74,7 @@ def _subtree(children: dict[str, list[str]], root: str) -> list[str]:
     return out
 
 
-@lru_cache(maxsize=16)
+@per_instance
 def sagittal_model(model: Model) -> SagittalModel:
     """Links and angle mapping derived from the model's joints: each link is a root body and the
     bodies below it in the tree down to the next link; each sagittal coordinate is the one of its

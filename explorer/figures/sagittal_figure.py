@@ -10,6 +10,7 @@ from matplotlib.colors import Normalize
 
 from explorer.figures.colors import CMAP_NAME
 from explorer.figures.charts import rc_style, new_figure
+from explorer.figures import muscle_paths
 
 BONE_FACE, BONE_EDGE = "#efe6d4", "#8a7a5a"
 
@@ -39,7 +40,7 @@ def sagittal_bounds(res, outlines, frames=None, margin=0.08):
             if not g.is_empty:
                 b = g.bounds
                 pts.append(np.array([b[:2], b[2:]]))
-    pts.append(res.drawn_paths[0][list(frames)][..., :2].reshape(-1, 2))
+    pts.append(muscle_paths.drawn_paths(res)[0][list(frames)][..., :2].reshape(-1, 2))
     p = np.concatenate(pts)
     lo, hi = p.min(axis=0) - margin, p.max(axis=0) + margin
     return (lo[0], hi[0]), (min(lo[1], -0.05), hi[1])
@@ -73,7 +74,7 @@ class SagittalView:
         self.bones.set_paths([outline_path(g) for _, g in outlines])
         segs, cols, widths = [], [], []
         for m, name in enumerate(res.muscles):
-            p = res.drawn_path(i, name)
+            p = muscle_paths.drawn_path(res, i, name)
             if len(p) < 2:
                 continue
             segs.append(p[:, :2])

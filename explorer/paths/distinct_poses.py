@@ -4,7 +4,6 @@ values than there are postures. The same numbers as the direct computation, gath
 
 from __future__ import annotations
 
-from functools import lru_cache
 
 import numpy as np
 
@@ -12,9 +11,10 @@ from explorer.jit import jit
 from explorer.paths.kinematics import Poses, Skeleton, _moves, enforce_couplers, forward_kinematics
 from explorer.osim.model import Muscle
 from explorer.paths.muscles import PathSet, muscle_geometry, path_set
+from explorer.memo import per_instance
 
 
-@lru_cache(maxsize=16)
+@per_instance
 def _pose_groups(sk: Skeleton) -> tuple[tuple[tuple[int, ...], tuple[int, ...]], ...]:
     """Bodies grouped so that each group's poses depend only on its coordinate columns: a body
     joins the group of any body whose chain to ground contains its own (pelvis, femur, ... toes
@@ -107,7 +107,7 @@ def spanned_coordinates(sk: Skeleton, muscle: Muscle) -> tuple[int, ...]:
     return tuple(sorted(cols))
 
 
-@lru_cache(maxsize=16)
+@per_instance
 def _muscle_groups(sk: Skeleton, names: tuple[str, ...]) -> tuple[tuple[tuple[int, ...], tuple[int, ...]], ...]:
     """The muscles (indices into `names`) grouped by the coordinate columns they span."""
     groups: dict[tuple[int, ...], list[int]] = {}

@@ -15,7 +15,6 @@ That is all the muscle geometry needs for the total derivative of a path length.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import lru_cache
 
 import numpy as np
 
@@ -23,6 +22,7 @@ from explorer.errors import ModelError
 from explorer.jit import jit
 from explorer.paths.function_table import FunctionTable, function_table, function_value
 from explorer.osim.model import Joint, Model
+from explorer.memo import per_instance
 
 
 def skew(v: np.ndarray) -> np.ndarray:
@@ -79,7 +79,7 @@ class Skeleton:
         return moved
 
 
-@lru_cache(maxsize=16)
+@per_instance
 def _skeleton(model: Model, bodies: tuple[str, ...] | None) -> Skeleton:
     by_child = {j.child: j for j in model.joints}
     if bodies is None:
@@ -144,7 +144,7 @@ def default_coordinates(sk: Skeleton, n: int) -> np.ndarray:
     return np.repeat(_defaults(sk)[None], n, axis=0)
 
 
-@lru_cache(maxsize=16)
+@per_instance
 def _defaults(sk: Skeleton) -> np.ndarray:
     return np.array([sk.model.coordinates[c].default for c in sk.coordinate_names], float)
 
@@ -168,7 +168,7 @@ class JointTable:
     functions: FunctionTable
 
 
-@lru_cache(maxsize=64)
+@per_instance
 def joint_table(sk: Skeleton) -> JointTable:
     rotation, column, function, axis, starts, fns = [], [], [], [], [0], []
     for j in sk.joints:
@@ -280,7 +280,7 @@ def forward_kinematics(sk: Skeleton, q: np.ndarray, wrt: tuple[str, ...] = ()) -
     return Poses(x, w, v, _moves(sk, wrt))
 
 
-@lru_cache(maxsize=64)
+@per_instance
 def _twist_of_column(sk: Skeleton, wrt: tuple[str, ...]) -> np.ndarray:
     out = np.full(len(sk.coordinate_names), -1, np.int64)
     for k, name in enumerate(wrt):
@@ -288,6 +288,6 @@ def _twist_of_column(sk: Skeleton, wrt: tuple[str, ...]) -> np.ndarray:
     return out
 
 
-@lru_cache(maxsize=64)
+@per_instance
 def _moves(sk: Skeleton, wrt: tuple[str, ...]) -> np.ndarray:
     return np.stack([sk.moved_by(k) for k in wrt], axis=1) if wrt else np.zeros((len(sk.bodies), 0), bool)

@@ -9,7 +9,7 @@ r_k = sum_i F_i . dp_i/dq_k. Knee translations and moving points enter through d
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import cached_property, lru_cache
+from functools import cached_property
 
 import numpy as np
 
@@ -18,6 +18,7 @@ from explorer.paths.function_table import function_table, function_value
 from explorer.paths.kinematics import Poses, Skeleton, coupling, enforce_couplers, twist_columns
 from explorer.osim.model import Muscle
 from explorer.paths.wrap.wrapping import WrapPlan, wrap_path_geometry, wrap_plans
+from explorer.memo import per_instance
 
 # The coordinates of the paper's moment arms, in the order of every (..., 4) moment-arm array.
 MOMENT_ARM_COORDINATES = ("hip_flexion_r", "knee_angle_r", "ankle_angle_r", "lumbar_extension")
@@ -64,7 +65,7 @@ class PathSet:
                 self.local) + function_table([r[5] for r in rows]).arrays()
 
 
-@lru_cache(maxsize=16)
+@per_instance
 def _path_set(sk: Skeleton, names: tuple[str, ...]) -> PathSet:
     muscles = tuple(sk.model.muscle(n) for n in names)
     body, local, start, last, cond, moving = [], [], [], [], [], []

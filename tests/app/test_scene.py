@@ -7,6 +7,7 @@ from explorer.app.cache import Caches
 from explorer.app.scene import Scene
 from explorer.app.state import TabState
 from explorer.app.view_geometry import meshes_for, sagittal_muscles
+from explorer.figures import muscle_paths
 
 
 class Node:
@@ -97,13 +98,13 @@ def test_conditional_path_points_collapse_instead_of_disappearing(gait2354):
     res = explorer.evaluate(gait2354, [[0, 0, 0, 0], [0, 90, -90, 0], [-40, 100, -150, 10]])
     counts = [len(sagittal_muscles(res, i)[0]) for i in range(3)]
     assert len(set(counts)) == 1
-    assert not res.path_active.all(axis=0).all()  # the model has conditional points that come and go
+    assert not muscle_paths.path_active(res).all(axis=0).all()  # the model has conditional points that come and go
     for i in range(3):  # the drawn path is the active path: same points, zero-length segments added
         segs, owner = sagittal_muscles(res, i)
         m = res.muscles.index("vas_int_r")
         drawn = segs[owner == m]
         keep = np.linalg.norm(drawn[:, 1] - drawn[:, 0], axis=1) > 0
-        path = res.muscle_path(i, "vas_int_r")
+        path = muscle_paths.muscle_path(res, i, "vas_int_r")
         assert np.allclose(np.concatenate([drawn[keep][:1, 0], drawn[keep][:, 1]]), path, atol=1e-6)
 
 
@@ -194,7 +195,7 @@ def test_muscle_segments_of_every_muscle_at_once_and_none_across_muscles():
     from types import SimpleNamespace
 
     pts = np.arange(24, dtype=float).reshape(1, 8, 3)
-    res = SimpleNamespace(drawn_paths=(pts, np.array([0, 4, 6, 7])), muscles=["a", "b", "c", "d"])
+    res = SimpleNamespace(path_geometry=(pts, None, None), path_start=np.array([0, 4, 6, 7]), muscles=["a", "b", "c", "d"])
     segs, owner = sagittal_muscles(res)
     p = pts[0].astype(np.float32)
     assert np.array_equal(owner, [0, 0, 0, 1])  # a: 0-1, 1-2, 2-3; b: 4-5; c (6) and d (7): one point each

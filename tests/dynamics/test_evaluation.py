@@ -12,6 +12,7 @@ from explorer.paths import muscles
 from explorer.dynamics import posture
 from explorer.dynamics import sagittal_model as sagittal
 from explorer.dynamics.evaluation import GROUPED_FROM
+from explorer.figures import muscle_paths
 
 from tests.support import random_postures
 
@@ -30,20 +31,20 @@ def test_path_points_on_first_access(gait2354, n):
     if n >= GROUPED_FROM:
         assert "_path_geometry" not in res.__dict__  # a large batch computes no path points
     points, active = _direct_paths(gait2354, res)
-    assert res.path_points.shape == points.shape and np.array_equal(res.path_active, active)
-    assert np.abs(res.path_points - points).max() < 1e-12
-    assert res.path_points is res.path_points  # computed once
+    assert muscle_paths.path_points(res).shape == points.shape and np.array_equal(muscle_paths.path_active(res), active)
+    assert np.abs(muscle_paths.path_points(res) - points).max() < 1e-12
+    assert muscle_paths.path_points(res) is muscle_paths.path_points(res)  # computed once
     m = res.muscles.index("rect_fem_r")
     sl = slice(res.path_start[m], res.path_start[m + 1])
     for i in range(n):
-        assert np.array_equal(res.muscle_path(i, "rect_fem_r"), res.path_points[i, sl][active[i, sl]])
+        assert np.array_equal(muscle_paths.muscle_path(res, i, "rect_fem_r"), muscle_paths.path_points(res)[i, sl][active[i, sl]])
 
 
 def test_paths_argument_still_accepted(gait2354):
     a = explorer.evaluate(gait2354, [explorer.INITIAL_POSTURE], paths=False)
     b = explorer.evaluate(gait2354, [explorer.INITIAL_POSTURE])
     assert np.array_equal(a.support, b.support)
-    assert np.abs(a.path_points - b.path_points).max() < 1e-12
+    assert np.abs(muscle_paths.path_points(a) - muscle_paths.path_points(b)).max() < 1e-12
 
 
 def test_evaluate_batches_equals_evaluate(gait2354):
@@ -119,7 +120,7 @@ def test_drawn_paths_of_a_wrapping_model_carry_the_tangent_points():
     added = 0
     for i in range(2):
         for name in res.muscles:
-            drawn, via = res.drawn_path(i, name), res.muscle_path(i, name)
+            drawn, via = muscle_paths.drawn_path(res, i, name), muscle_paths.muscle_path(res, i, name)
             wraps = [lai.wrap_object(w.wrap_object) for w in lai.muscle(name).wraps]
             for p in drawn:
                 if np.linalg.norm(via - p, axis=1).min() < 1e-12:
@@ -134,5 +135,5 @@ def test_drawn_paths_of_a_wrapping_model_carry_the_tangent_points():
                 added += 1
     assert added >= 20
     g = explorer.evaluate(explorer.load_model("gait2354"), [[0.0, 100.0, -100.0, 0.0]])
-    points, start = g.drawn_paths
-    assert np.array_equal(points, g.path_points) and np.array_equal(start, g.path_start)
+    points, start = muscle_paths.drawn_paths(g)
+    assert np.array_equal(points, muscle_paths.path_points(g)) and np.array_equal(start, g.path_start)

@@ -7,11 +7,12 @@ import explorer
 from explorer.paths import distinct_poses
 from explorer.paths import kinematics
 from explorer.paths import muscles
-from explorer.dynamics import evaluation as ev
+from explorer.dynamics.compiled_model import compiled_model
 
 
 def _grid_coordinates(model, n=1500):
-    sk, ps, cols, _, _, _, sm, wrt = ev._compiled(model)
+    cm = compiled_model(model)
+    sk, ps, cols, sm, wrt = cm.skeleton, cm.paths, list(cm.columns), cm.sagittal, cm.moment_arm_coordinates
     p = explorer.momentum_transfer_grid()[::6][:n]
     angles, _ = explorer.dynamics.sagittal_model.coordinates_and_ankle_rates(sm, explorer.dynamics.posture.as_postures(p))
     q = kinematics.default_coordinates(sk, len(p))
