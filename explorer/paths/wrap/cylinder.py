@@ -18,48 +18,15 @@ from __future__ import annotations
 import numpy as np
 
 from explorer.jit import jit
+from explorer.paths.wrap.vec import _add, _cross, _dot, _scale, _sub, _unit
 from explorer.paths.wrap.spiral import spiral
 
 # WrapObject::WrapAction
 NO_WRAP, INSIDE_RADIUS, WRAPPED, MANDATORY_WRAP = 0, 1, 2, 3
 
-_EPS = 2.220446049250313e-16
 _LINE_EPSILON = 1e-5
 _ROUNDOFF = 2e-13
 _Z = (0.0, 0.0, 1.0)
-
-
-@jit
-def _dot(a, b):
-    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-
-
-@jit
-def _cross(a, b):
-    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
-
-
-@jit
-def _sub(a, b):
-    return (a[0] - b[0], a[1] - b[1], a[2] - b[2])
-
-
-@jit
-def _add(a, b):
-    return (a[0] + b[0], a[1] + b[1], a[2] + b[2])
-
-
-@jit
-def _scale(s, a):
-    return (s * a[0], s * a[1], s * a[2])
-
-
-@jit
-def _unit(v):
-    """v / |v|, or zero for a vector shorter than machine epsilon; and |v|."""
-    mag = np.sqrt(_dot(v, v))
-    d = mag if mag >= _EPS else np.inf
-    return (v[0] / d, v[1] / d, v[2] / d), mag
 
 
 @jit

@@ -15,6 +15,7 @@ import numpy as np
 
 from explorer.paths.wrap.cylinder import INSIDE_RADIUS, MANDATORY_WRAP, NO_WRAP, WRAPPED, wrap_cylinder
 from explorer.jit import jit
+from explorer.paths.wrap.vec import _distance
 
 MAX_ROUNDS = 8  # OpenSim's iterations over two or more wrap objects
 CONVERGED = 0.0005  # m: the length change that stops them
@@ -59,12 +60,6 @@ def _length(pts, valid, key, arc, obj, order, place):
         else:
             total += chord
     return total, extra
-
-
-@jit
-def _distance(u, v):
-    d0, d1, d2 = u[0] - v[0], u[1] - v[1], u[2] - v[2]
-    return np.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
 
 
 @jit

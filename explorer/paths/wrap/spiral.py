@@ -13,20 +13,12 @@ from __future__ import annotations
 import math
 
 from explorer.jit import jit
+from explorer.paths.wrap.vec import _unit3
 
 TANGENCY_THRESHOLD = math.radians(0.1)  # rad
 MAX_ADJUSTMENTS = 100
 SPIRAL_STEP = 0.002  # m: the helix's sampling; the adjustment needs at least two samples
-_EPS = 2.220446049250313e-16
 _ROUNDOFF = 2e-13  # SimmMacros' ROUNDOFF_ERROR: parallel lines
-
-
-@jit
-def _unit3(x, y, z):
-    mag = math.sqrt(x * x + y * y + z * z)
-    if mag >= _EPS:
-        return x / mag, y / mag, z / mag, mag
-    return 0.0, 0.0, 0.0, mag
 
 
 @jit
