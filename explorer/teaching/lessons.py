@@ -19,7 +19,7 @@ from explorer.errors import InputError
 from explorer.dynamics.evaluation import Options, evaluate
 from explorer.analyses.joint_accelerations import JOINTS
 from explorer.osim.loading import ASSETS
-from explorer.dynamics.planar import PIVOTS
+from explorer.dynamics.contact import PIVOTS
 from explorer.analyses.quantities import QUANTITIES
 
 LESSONS_DIR = ASSETS / "lessons"
