@@ -12,10 +12,17 @@ and unwrapped), lengths of all 80 muscles and their moment arms about the
 coordinates in LAI_MOMENT_ARM_COORDINATES, and which wrap objects are on each
 path.
 
+Models as OpenSim writes them (issue 17) get files of the same form as LaiUhlrich2022's
+(every muscle, every sampled coordinate over its own range, moment arms, wraps on each path):
+Rajagopal2016 (UniversalJoint wrists, every coordinate of the arms too), subject01 (gait2354 scaled
+by OpenSim's Scale tool: MultiplierFunctions, constant axes) and LaiUhlrich2022_scaled (the
+example session's model, Model.scale 1.14 to 72 kg), ``--full-n`` postures each; and
+``functions_opensim.npz``: GCVSplines of half order 1..4 evaluated by OpenSim.
+
 Usage:
     python scripts/make_opensim_reference.py [--models-dir assets/osim]
-        [--out tests/reference] [--n 250] [--seed 0] [--lai-n 200]
-        [--only gait2354|gait2392|LaiUhlrich2022]
+        [--out tests/reference] [--n 250] [--seed 0] [--lai-n 200] [--full-n 120]
+        [--only gait2354|gait2392|LaiUhlrich2022|Rajagopal2016|subject01|LaiUhlrich2022_scaled|functions]
 
 Relative paths are resolved against the repository root (the parent of this
 script's directory), not the current working directory.
@@ -249,20 +256,29 @@ def wraps_on_path(path, state):
     return names
 
 
-def make_lai_reference(model_path, n, seed, out_path):
-    """LaiUhlrich2022: all muscles, wraps and the coupled patella."""
+def make_lai_reference(model_path, n, seed, out_path, sampled=None, moment_arm_coordinates=None):
+    """LaiUhlrich2022: all muscles, wraps and the coupled patella. Any model with `sampled` (None:
+    LAI_SAMPLED; "all": every coordinate that is neither locked nor coupled) and
+    `moment_arm_coordinates` (None: LAI_MOMENT_ARM_COORDINATES)."""
     model = osim.Model(str(model_path))
     state = model.initSystem()
     coords = model.getCoordinateSet()
     coordinate_names = [coords.get(i).getName() for i in range(coords.getSize())]
+    if sampled == "all":
+        constraints = model.getConstraintSet()
+        dependent = {osim.CoordinateCouplerConstraint.safeDownCast(constraints.get(i)).getDependentCoordinateName()
+                     for i in range(constraints.getSize())}
+        sampled = [c for c in coordinate_names if c not in dependent and not coords.get(c).getDefaultLocked()]
+    sampled = LAI_SAMPLED if sampled is None else sampled
+    moment_arm_coordinates = moment_arm_coordinates or LAI_MOMENT_ARM_COORDINATES
     rng = np.random.default_rng(seed)
     postures = {}
-    for name in LAI_SAMPLED:
+    for name in sampled:
         c = coords.get(name)
         postures[name] = rng.uniform(c.getRangeMin(), c.getRangeMax(), size=n)
     all_muscles = model.getMuscles()
     muscles = [all_muscles.get(i) for i in range(all_muscles.getSize())]
-    ma_coords = [coords.get(name) for name in LAI_MOMENT_ARM_COORDINATES]
+    ma_coords = [coords.get(name) for name in moment_arm_coordinates]
     wrap_names = sorted({m.getGeometryPath().getWrapSet().get(k).getWrapObjectName()
                          for m in muscles for k in range(m.getGeometryPath().getWrapSet().getSize())})
     bodies = [model.getBodySet().get(i) for i in range(model.getBodySet().getSize())]
@@ -301,8 +317,9 @@ def make_lai_reference(model_path, n, seed, out_path):
         body_transforms=body_transforms,
         muscle_names=np.array([m.getName() for m in muscles]),
         lengths=lengths,
-        moment_arm_coordinates=np.array(LAI_MOMENT_ARM_COORDINATES),
+        moment_arm_coordinates=np.array(moment_arm_coordinates),
         moment_arms=moment_arms,
+        sampled_coordinates=np.array(sampled),
         wrap_names=np.array(wrap_names),
         wraps_on_path=on_path,
         opensim_version=np.array(osim.__version__),
@@ -312,6 +329,55 @@ def make_lai_reference(model_path, n, seed, out_path):
           f"{on_path.any(2).sum()} of {n * M} -> {out_path}")
 
 
+GAIT_MOMENT_ARM_COORDINATES = [
+    "hip_flexion_r", "hip_adduction_r", "hip_rotation_r", "knee_angle_r", "ankle_angle_r", "subtalar_angle_r",
+    "mtp_angle_r", "hip_flexion_l", "hip_adduction_l", "hip_rotation_l", "knee_angle_l", "ankle_angle_l",
+    "subtalar_angle_l", "mtp_angle_l", "lumbar_extension", "lumbar_bending", "lumbar_rotation", "pelvis_tilt"]
+# name -> (file in --models-dir, sampled coordinates, moment-arm coordinates)
+FULL_MODELS = {
+    "Rajagopal2016": ("Rajagopal2016.osim", "all", LAI_MOMENT_ARM_COORDINATES),
+    "subject01": ("subject01_simbody.osim", GAIT_MOMENT_ARM_COORDINATES + ["pelvis_list", "pelvis_rotation"],
+                  GAIT_MOMENT_ARM_COORDINATES),
+    "LaiUhlrich2022_scaled": ("LaiUhlrich2022_scaled.osim", LAI_SAMPLED, LAI_MOMENT_ARM_COORDINATES),
+}
+
+
+def gcv_xml(half_order, x, y):
+    return (f'<?xml version="1.0" encoding="UTF-8" ?><OpenSimDocument Version="40000"><GCVSpline name="f">'
+            f'<half_order>{half_order}</half_order><error_variance>0</error_variance>'
+            f'<x>{" ".join(repr(float(v)) for v in x)}</x><y>{" ".join(repr(float(v)) for v in y)}</y>'
+            f'</GCVSpline></OpenSimDocument>')
+
+
+def make_function_reference(out_path, seed, tmp_dir):
+    """GCVSplines as OpenSim 4.6 reads them from a file (it fits them again on load): half orders
+    1..4, knots unevenly spaced, smooth joint-like values; value and slope inside and beyond the knots."""
+    rng = np.random.default_rng(seed)
+    rows = []
+    for half_order in (1, 2, 3, 4):
+        for n in (2 * half_order, 9, 17):
+            x = np.sort(np.linspace(-2.0, 2.0, n) + rng.uniform(-0.3, 0.3, n) * 4.0 / n)
+            y = 0.05 * np.sin(2.0 * x) + rng.normal(scale=0.002, size=n)
+            path = Path(tmp_dir) / "gcv.xml"
+            path.write_text(gcv_xml(half_order, x, y))
+            f = osim.Function.safeDownCast(osim.OpenSimObject.makeObjectFromFile(str(path)))
+            if f is None or f.getConcreteClassName() != "GCVSpline":
+                raise RuntimeError("OpenSim did not read the GCVSpline")
+            t = np.concatenate([np.linspace(x[0] - 1.0, x[-1] + 1.0, 121), x])
+            first = osim.StdVectorInt()
+            first.append(0)
+            value = [f.calcValue(osim.Vector(1, float(v))) for v in t]
+            slope = [f.calcDerivative(first, osim.Vector(1, float(v))) for v in t]
+            rows.append((half_order, x, y, t, np.array(value), np.array(slope)))
+    np.savez_compressed(
+        out_path,
+        half_order=np.array([r[0] for r in rows]),
+        **{f"{k}_{i}": r[j] for i, r in enumerate(rows) for j, k in ((1, "x"), (2, "y"), (3, "t"), (4, "value"), (5, "slope"))},
+        opensim_version=np.array(osim.__version__),
+    )
+    print(f"{len(rows)} GCVSplines -> {out_path}")
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--models-dir", type=Path, default=Path("assets/osim"))
@@ -319,7 +385,8 @@ def main():
     parser.add_argument("--n", type=int, default=250)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--lai-n", type=int, default=200)
-    parser.add_argument("--only", choices=["gait2354", "gait2392", "LaiUhlrich2022"])
+    parser.add_argument("--full-n", type=int, default=120)
+    parser.add_argument("--only", choices=["gait2354", "gait2392", "LaiUhlrich2022", *FULL_MODELS, "functions"])
     args = parser.parse_args()
 
     models_dir = (REPO_ROOT / args.models_dir).resolve()  # absolute paths pass through
@@ -342,6 +409,18 @@ def main():
         out_path = out_dir / "LaiUhlrich2022_opensim.npz"
         make_lai_reference(models_dir / LAI_FILE, args.lai_n, args.seed, out_path)
         print(f"  {time.perf_counter() - start:.1f} s, {out_path.stat().st_size / 1024:.0f} KiB")
+    for name, (file_name, sampled, moment_arm_coordinates) in FULL_MODELS.items():
+        if args.only not in (None, name):
+            continue
+        start = time.perf_counter()
+        out_path = out_dir / f"{name}_opensim.npz"
+        make_lai_reference(models_dir / file_name, args.full_n, args.seed, out_path, sampled, moment_arm_coordinates)
+        print(f"  {time.perf_counter() - start:.1f} s, {out_path.stat().st_size / 1024:.0f} KiB")
+    if args.only in (None, "functions"):
+        import tempfile
+
+        with tempfile.TemporaryDirectory() as tmp:
+            make_function_reference(out_dir / "functions_opensim.npz", args.seed, tmp)
 
 
 if __name__ == "__main__":

@@ -98,8 +98,10 @@ def _wrap_on_tip(objects: str):
 
 
 @pytest.mark.parametrize("mutate, message", [
-    (lambda s: s.replace("<PinJoint name=\"pin\">", "<BallJoint name=\"pin\">").replace("</PinJoint>", "</BallJoint>"),
-     "BallJoint 'pin': joint type BallJoint is not supported"),
+    (lambda s: s.replace("<PinJoint name=\"pin\">", "<ScapulothoracicJoint name=\"pin\">").replace("</PinJoint>", "</ScapulothoracicJoint>"),
+     "ScapulothoracicJoint 'pin': joint type ScapulothoracicJoint is not supported: where it puts its child is not modelled"),
+    (lambda s: s.replace("<PinJoint name=\"pin\">", "<UniversalJoint name=\"pin\">").replace("</PinJoint>", "</UniversalJoint>"),
+     "UniversalJoint 'pin': a UniversalJoint needs exactly 2 coordinate(s), got 1"),
     (lambda s: s.replace("<LinearFunction name=\"function\"><coefficients>1 0", "<StepFunction name=\"function\"><coefficients>1 0").replace("</coefficients></LinearFunction></TransformAxis>", "</coefficients></StepFunction></TransformAxis>"),
      "unsupported function type StepFunction"),
     (lambda s: s.replace("<location>0.06 0.0 0.0</location>", "<location>0.06 oops 0.0</location>"),

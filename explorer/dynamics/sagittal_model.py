@@ -80,6 +80,9 @@ def sagittal_model(model: Model) -> SagittalModel:
     bodies below it in the tree down to the next link; each sagittal coordinate is the one of its
     joint whose axis (the angular velocity it gives the child, in ground at the default pose) is
     closest to z, and its sign is that velocity's z component's."""
+    if TORSO not in model.bodies:  # a leg-only model: refused, not guessed (README, Models)
+        raise ModelError(f"{model.name}: no body {TORSO!r}: the 4-link model's HAT is the pelvis and a trunk above it, "
+                         f"and its lumbar angle a joint between them; a model without a torso is not read")
     missing = [b for b in _JOINT_CHILD + (HEEL_BODY, TOE_BODY) if b not in model.bodies]
     if missing:
         raise ModelError(f"{model.name}: no body {missing[0]!r} (the 4-link model needs "
@@ -104,6 +107,10 @@ def sagittal_model(model: Model) -> SagittalModel:
             raise ModelError(f"{model.name}: joint {by_child[child].name!r} joins {by_child[child].parent!r} to "
                              f"{child!r}; the 4-link model needs {parent!r} as its parent")
     joints = [by_child[c] for c in _JOINT_CHILD]
+    for j, column in zip(joints, OPENSIM_COLUMNS):
+        if j.held:
+            raise ModelError(f"{model.name}: {j.held} {j.name!r} gives the {column} angle, but its kinematics are read "
+                             f"only at its default coordinates (its translation follows all three angles)")
     candidates = tuple(c for j in joints for c in j.coordinates if model.coordinates[c].rotational)
     sk = kinematics.skeleton(model, tuple(b for link in links for b in link))
     w = kinematics.forward_kinematics(sk, kinematics.default_coordinates(sk, 1), candidates).angular[0]

@@ -8,6 +8,7 @@ clamp coordinates, and Table 1 reaches beyond some of their ranges.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from math import factorial
 
 import numpy as np
 
@@ -231,8 +232,94 @@ class PolynomialFunction:
         return len(self.coefficients) == 1 or not any(self.coefficients[:-1])
 
 
+@dataclass(frozen=True, eq=False)
+class GCVSpline:
+    """OpenSim's GCVSpline as OpenSim 4.6 evaluates it: SimTK's SplineFitter with the file's
+    `error_variance` 0 (its default) fits the natural spline of degree 2 half_order - 1 through
+    the knots (its smoothing parameter driven to 1e-15 of the data's scale: interpolation to
+    rounding); derivatives half_order .. degree - 1 vanish at both end knots and outside the knots
+    it is the polynomial of degree half_order - 1 that continues it. The file's `coefficients` and
+    `weights` are not used (OpenSim recomputes the first and never passes the second).
+
+    `pieces` (n + 1, degree + 1): Taylor coefficients, row 0 at x[0] for x < x[0], row i + 1 at
+    x[i] on [x[i], x[i+1]), row n at x[-1] for x >= x[-1]."""
+
+    x: np.ndarray
+    y: np.ndarray
+    half_order: int
+    pieces: np.ndarray = field(repr=False)
+
+    def _rows(self, x):
+        x = np.asarray(x, dtype=float)
+        row = np.searchsorted(self.x, x, side="right")  # 0 below, n at or above the last knot
+        at = self.x[np.maximum(row - 1, 0)]
+        return row, x - at
+
+    def __call__(self, x):
+        row, dx = self._rows(x)
+        c = self.pieces[row]
+        value = np.zeros(np.shape(dx))
+        for k in range(c.shape[-1] - 1, -1, -1):
+            value = value * dx + c[..., k]
+        return value
+
+    def derivative(self, x):
+        row, dx = self._rows(x)
+        c = self.pieces[row]
+        slope = np.zeros(np.shape(dx))
+        for k in range(c.shape[-1] - 1, 0, -1):
+            slope = slope * dx + k * c[..., k]
+        return slope
+
+    is_constant = False
+
+
+def gcv_spline(x, y, half_order: int = 3) -> GCVSpline:
+    """The interpolating natural spline of degree 2 m - 1 (m = half_order, 1..4), as `GCVSpline`
+    says: one linear system in the pieces' scaled coefficients (interpolation, continuity of
+    derivatives 0 .. 2m - 2 at the inner knots, derivatives m .. 2m - 2 zero at the ends)."""
+    x = np.asarray(x, dtype=float)
+    y = np.asarray(y, dtype=float)
+    m = int(half_order)
+    if not 1 <= m <= 4:
+        raise ModelError(f"GCVSpline: half_order {half_order} is not 1..4 (degree 1, 3, 5 or 7)")
+    _check_knots("GCVSpline", x, y, 2 * m)
+    n, order = len(x), 2 * m
+    h = np.diff(x)
+
+    def falling(k, d):  # d-th derivative of t^k at t = 1: k! / (k - d)!
+        return factorial(k) // factorial(k - d) if k >= d else 0
+
+    # Piece j: p_j = sum_k b[j, k] t^k with t = (x - x_j) / h_j; unknowns b, row-major.
+    size = (n - 1) * order
+    a = np.zeros((size, size))
+    rhs = np.zeros(size)
+    r = 0
+    for j in range(n - 1):
+        a[r, j * order], rhs[r] = 1.0, y[j]
+        r += 1
+    a[r, (n - 2) * order:(n - 1) * order], rhs[r] = 1.0, y[-1]
+    r += 1
+    for j in range(n - 2):  # d-th derivative at x_(j+1), times h_j^d
+        for d in range(order - 1):
+            a[r, j * order + d:(j + 1) * order] = [falling(k, d) for k in range(d, order)]
+            a[r, (j + 1) * order + d] = -factorial(d) * (h[j] / h[j + 1]) ** d
+            r += 1
+    for d in range(m, order - 1):  # natural ends
+        a[r, d] = 1.0
+        a[r + 1, (n - 2) * order + d:(n - 1) * order] = [falling(k, d) for k in range(d, order)]
+        r += 2
+    b = np.linalg.solve(a, rhs).reshape(n - 1, order)
+    inner = b / h[:, None] ** np.arange(order)
+    left = inner[0].copy()
+    right = np.array([sum(inner[-1, k] * falling(k, d) * h[-1] ** (k - d) for k in range(d, order)) / factorial(d)
+                      for d in range(order)])
+    left[m:] = right[m:] = 0.0
+    return GCVSpline(x, y, m, np.vstack([left, inner, right]))
+
+
 Function = (Constant | LinearFunction | SimmSpline | NaturalCubicSpline | PiecewiseLinearFunction | MultiplierFunction
-            | PolynomialFunction)
+            | PolynomialFunction | GCVSpline)
 
 
 def to_dict(f) -> dict:
@@ -247,6 +334,8 @@ def to_dict(f) -> dict:
         return {"type": "MultiplierFunction", "scale": f.scale, "function": to_dict(f.function)}
     if isinstance(f, PolynomialFunction):
         return {"type": "PolynomialFunction", "coefficients": list(f.coefficients)}
+    if isinstance(f, GCVSpline):
+        return {"type": "GCVSpline", "half_order": f.half_order, "x": f.x.tolist(), "y": f.y.tolist()}
     raise ModelError(f"cannot serialise function {f!r}")
 
 
@@ -266,4 +355,6 @@ def from_dict(d: dict):
         return MultiplierFunction(float(d["scale"]), from_dict(d["function"]))
     if kind == "PolynomialFunction":
         return PolynomialFunction(tuple(map(float, d["coefficients"])))
+    if kind == "GCVSpline":
+        return gcv_spline(d["x"], d["y"], int(d["half_order"]))
     raise ModelError(f"unsupported function type {kind!r}")

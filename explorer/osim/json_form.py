@@ -47,7 +47,7 @@ def to_json(model: Model) -> dict:
         "joints": [{"name": j.name, "parent": j.parent, "child": j.child, "parent_offset": j.parent_offset.tolist(),
                     "parent_orientation": j.parent_orientation.tolist(), "child_offset": j.child_offset.tolist(),
                     "child_orientation": j.child_orientation.tolist(), "coordinates": list(j.coordinates),
-                    "axes": [axis(a) for a in j.axes]} for j in model.joints],
+                    "axes": [axis(a) for a in j.axes], **({"held": j.held} if j.held else {})} for j in model.joints],
         "muscles": [{"name": m.name, "max_isometric_force": m.max_isometric_force,
                      "optimal_fiber_length": m.optimal_fiber_length, "tendon_slack_length": m.tendon_slack_length,
                      "pennation_angle": m.pennation_angle, "points": [point(p) for p in m.points],
@@ -74,7 +74,7 @@ def from_json(d: dict, source: str) -> Model:
     joints = tuple(Joint(j["name"], j["parent"], j["child"], _arr(j["parent_offset"]), _arr(j["parent_orientation"]),
                          _arr(j["child_offset"]), _arr(j["child_orientation"]), tuple(j["coordinates"]),
                          tuple(TransformAxis(a["name"], a["coordinate"], _arr(a["axis"]), fn.from_dict(a["function"]))
-                               for a in j["axes"])) for j in d["joints"])
+                               for a in j["axes"]), j.get("held")) for j in d["joints"])
 
     def point(p):
         return PathPoint(p["name"], p["body"], _arr(p["location"]),

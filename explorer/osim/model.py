@@ -1,8 +1,8 @@
 """An OpenSim model (.osim, format 40000) as plain dataclasses, and where the bundled ones are.
 
-Only what the potentials need is kept: bodies (inertia, meshes, wrap cylinders), joints
-(CustomJoint, PinJoint, WeldJoint), coordinates, coordinate couplers, and each muscle's path (points
-and the wrap objects it wraps over) and parameters. Reading: `reader` (an .osim file, anything
+Only what the potentials need is kept: bodies (inertia, meshes, wrap cylinders), joints (each
+type as the transform axes of a CustomJoint, `joints`), coordinates, coordinate couplers, and each
+muscle's path (points and the wrap objects it wraps over) and parameters. Reading: `reader` (an .osim file, anything
 that would change a number and is not modelled refused by name) and `json_form` (the bundled
 converted form); both end in `validation.validate`. `loading.load_model` picks one by name or path.
 """
@@ -83,6 +83,8 @@ class Joint:
     child_orientation: np.ndarray
     coordinates: tuple[str, ...]
     axes: tuple[TransformAxis, ...]  # rotations first, then translations, in file order
+    # the OpenSim joint type where it is read only at its coordinates' defaults (explorer.osim.joints.HELD), else None
+    held: str | None = None
 
 
 @dataclass(frozen=True)

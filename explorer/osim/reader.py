@@ -13,16 +13,16 @@ import numpy as np
 from defusedxml import ElementTree as SafeET  # refuses entity expansion and external entities
 
 from explorer.osim import functions as fn
+from explorer.osim import joints as osim_joints
 from explorer.errors import ModelError
 from explorer.osim.model import Mesh, WrapCylinder, Body, Coordinate, TransformAxis, Joint, PathPoint, PathWrap, ActiveForceLength, Muscle, CoordinateCoupler, Model
 from explorer.osim.validation import validate
 
 
-_FUNCTION_TAGS = {"Constant", "LinearFunction", "SimmSpline", "NaturalCubicSpline",
+_FUNCTION_TAGS = {"Constant", "LinearFunction", "SimmSpline", "NaturalCubicSpline", "GCVSpline",
                   "PiecewiseLinearFunction", "MultiplierFunction", "PolynomialFunction"}
 _QUADRANTS = {"all", "x", "+x", "-x", "y", "+y", "-y", "z", "+z", "-z"}
 _WRAP_METHODS = {"hybrid", "midpoint", "axial"}
-_SUPPORTED_JOINTS = {"CustomJoint", "PinJoint", "WeldJoint"}
 _SUPPORTED_POINTS = {"PathPoint", "ConditionalPathPoint", "MovingPathPoint"}
 _SUPPORTED_MUSCLES = {"Thelen2003Muscle", "Millard2012EquilibriumMuscle", "Millard2012AccelerationMuscle",
                       "Schutte1993Muscle_Deprecated", "Delp1990Muscle_Deprecated", "RigidTendonMuscle",
@@ -82,6 +82,8 @@ class _Reader:
                 return fn.MultiplierFunction(self.number(f, "scale", where, "1"), self.function(inner, where))
             x = self.floats(f, "x", where)
             y = self.floats(f, "y", where)
+            if f.tag == "GCVSpline":
+                return self.gcv_spline(f, x, y, where)
             if f.tag == "PiecewiseLinearFunction":
                 return fn.PiecewiseLinearFunction(x, y)
             return fn.simm_spline(x, y) if f.tag == "SimmSpline" else fn.natural_cubic_spline(x, y)
@@ -89,6 +91,17 @@ class _Reader:
             if str(e).startswith(self.path.name):
                 raise
             raise self.fail(f"{where}: {e}") from None
+
+    def gcv_spline(self, f, x, y, where):
+        """OpenSim fits a GCVSpline again on load (SimTK SplineFitter): with error_variance 0, its
+        default, the interpolating natural spline of degree 2 half_order - 1 (functions.gcv_spline)."""
+        half = self.number(f, "half_order", where, "0")
+        if half != round(half):
+            raise self.fail(f"{where}: <half_order> must be an integer, got {half:g}")
+        variance = self.number(f, "error_variance", where, "0")
+        if variance != 0.0:
+            raise self.fail(f"{where}: <error_variance> {variance:g}: a smoothing fit is not modelled (0, interpolation, is)")
+        return fn.gcv_spline(x, y, int(half))
 
     def read(self) -> Model:
         try:
@@ -192,8 +205,6 @@ class _Reader:
         for j in model_el.findall("JointSet/objects/*"):
             name = j.get("name")
             where = f"{j.tag} {name!r}"
-            if j.tag not in _SUPPORTED_JOINTS:
-                raise self.fail(f"{where}: joint type {j.tag} is not supported (CustomJoint, PinJoint, WeldJoint are)")
             frames = {}
             for fr in j.findall("frames/PhysicalOffsetFrame"):
                 frames[fr.get("name")] = (
@@ -223,23 +234,20 @@ class _Reader:
                 coords.append(cname)
                 coordinates[cname] = Coordinate(cname, self.number(c, "default_value", cw, "0"), (float(rng[0]), float(rng[1])),
                                                 self.text(c, "locked", cw, "false").lower() == "true")
-            axes = self.transform_axes(j, where, coords)
+            axes = (self.transform_axes(j, where, coords) if j.tag == "CustomJoint"
+                    else osim_joints.fixed_axes(self, j, where, coords, coordinates))
             for ax in axes:  # a coordinate that only translates is a length, not an angle
                 if ax.coordinate and ax.name.startswith("translation"):
                     c = coordinates[ax.coordinate]
                     if not any(a.coordinate == c.name and a.name.startswith("rotation") for a in axes):
                         coordinates[c.name] = Coordinate(c.name, c.default, c.range, c.locked, rotational=False)
-            joints.append(Joint(name, parent, child, pt, po, ct, co, tuple(coords), axes))
+            joints.append(Joint(name, parent, child, pt, po, ct, co, tuple(coords), axes,
+                                held=j.tag if j.tag in osim_joints.HELD else None))
         return _topological(joints, self), coordinates
 
     def transform_axes(self, j, where, coords) -> tuple[TransformAxis, ...]:
-        z = np.array([0.0, 0.0, 1.0])
-        if j.tag == "WeldJoint":
-            return ()
-        if j.tag == "PinJoint":
-            if len(coords) != 1:
-                raise self.fail(f"{where}: a PinJoint needs exactly one coordinate")
-            return (TransformAxis("rotation1", coords[0], z, fn.LinearFunction(1.0, 0.0)),)
+        """A CustomJoint's six axes; a constant one (no coordinate: Scale writes every one wrapped
+        in a MultiplierFunction) as its Constant value, left out where that is 0."""
         st = j.find("SpatialTransform")
         if st is None:
             raise self.fail(f"{where}: missing <SpatialTransform>")
@@ -257,8 +265,10 @@ class _Reader:
             if norm == 0:
                 raise self.fail(f"{aw}: zero axis")
             f = self.function(ta, aw)
-            if not cs and not isinstance(f, fn.Constant):
-                raise self.fail(f"{aw}: a function with no coordinate")
+            if not cs and not f.is_constant:
+                raise self.fail(f"{aw}: a function of no coordinate that is not constant ({type(f).__name__})")
+            if not cs:
+                f = fn.Constant(float(f(np.zeros(()))))
             if isinstance(f, fn.Constant) and f.value == 0.0:
                 continue  # identity: skipping it changes no number and saves work on every update
             axes.append(TransformAxis(aname, cs[0] if cs else None, axis / norm, f))
