@@ -258,7 +258,8 @@ def wraps_on_path(path, state):
 
 def make_lai_reference(model_path, n, seed, out_path, sampled=None, moment_arm_coordinates=None):
     """LaiUhlrich2022: all muscles, wraps and the coupled patella. Any model with `sampled` (None:
-    LAI_SAMPLED; "all": every coordinate that is neither locked nor coupled) and
+    LAI_SAMPLED; "all": every coordinate that is not coupled, the locked ones unlocked in the state so
+    that they move too: Rajagopal2016 locks its wrists, subtalar and mtp joints) and
     `moment_arm_coordinates` (None: LAI_MOMENT_ARM_COORDINATES)."""
     model = osim.Model(str(model_path))
     state = model.initSystem()
@@ -268,7 +269,9 @@ def make_lai_reference(model_path, n, seed, out_path, sampled=None, moment_arm_c
         constraints = model.getConstraintSet()
         dependent = {osim.CoordinateCouplerConstraint.safeDownCast(constraints.get(i)).getDependentCoordinateName()
                      for i in range(constraints.getSize())}
-        sampled = [c for c in coordinate_names if c not in dependent and not coords.get(c).getDefaultLocked()]
+        sampled = [c for c in coordinate_names if c not in dependent]
+        for c in sampled:
+            coords.get(c).setLocked(state, False)
     sampled = LAI_SAMPLED if sampled is None else sampled
     moment_arm_coordinates = moment_arm_coordinates or LAI_MOMENT_ARM_COORDINATES
     rng = np.random.default_rng(seed)

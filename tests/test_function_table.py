@@ -23,6 +23,10 @@ FUNCTIONS = [
     fn.PolynomialFunction((3.0,)),
     fn.MultiplierFunction(-2.5, fn.simm_spline(KNOTS_X, KNOTS_Y)),
     fn.MultiplierFunction(0.5, fn.MultiplierFunction(3.0, fn.LinearFunction(2.0, -1.0))),
+    fn.gcv_spline(KNOTS_X, KNOTS_Y, 1),
+    fn.gcv_spline(KNOTS_X, KNOTS_Y, 2),
+    fn.gcv_spline(np.linspace(-1.2, 1.7, 8), np.sin(np.linspace(-1.2, 1.7, 8)), 3),
+    fn.MultiplierFunction(1.3, fn.MultiplierFunction(-0.5, fn.gcv_spline(np.linspace(-1.2, 1.7, 9), np.cos(np.linspace(-1.2, 1.7, 9)), 4))),
 ]
 
 # Inside, on every knot, between them, and beyond both ends.

@@ -218,3 +218,69 @@ def test_missing_and_malformed_files(tmp_path):
         explorer.load_model("nope")
     with pytest.raises(ModelError, match="not an OpenSim model"):
         explorer.read_osim(_write(tmp_path, "<html></html>"))
+
+
+def test_constant_axes_as_scale_writes_them(tmp_path):
+    """OpenSim's Scale wraps every TransformAxis function in a MultiplierFunction, the constant
+    ones (no coordinate) too: read as the constant they are, scale applied, nested or not."""
+    nested = ("<MultiplierFunction name=\"function\"><function><MultiplierFunction><function>"
+              "<Constant><value>0.01</value></Constant></function><scale>2</scale></MultiplierFunction>"
+              "</function><scale>1.5</scale></MultiplierFunction>")
+    zero = "<MultiplierFunction name=\"function\"><function><Constant><value>0</value></Constant></function><scale>1.14</scale></MultiplierFunction>"
+    text = model_xml().replace("<Constant name=\"function\"><value>0.01</value></Constant>", nested)
+    text = text.replace("<Constant name=\"function\"><value>0</value></Constant>", zero)
+    model = explorer.read_osim(_write(tmp_path, text))
+    custom = next(j for j in model.joints if j.name == "custom")
+    t3 = next(a for a in custom.axes if a.name == "translation3")
+    assert t3.coordinate is None and t3.function == explorer.functions.Constant(0.01 * 2 * 1.5)
+    assert "rotation3" not in [a.name for a in custom.axes]  # a scaled zero moves nothing: left out
+    plain = explorer.read_osim(_write(tmp_path, model_xml(), "plain.osim"))
+    q = np.random.default_rng(3).uniform(-1, 1, size=(10, 3))
+    moved = _synthetic_geometry(model, q)[1].transforms
+    base = _synthetic_geometry(plain, q)[1].transforms
+    lower = kinematics.skeleton(model).index("lower")
+    shift = moved[:, lower, :3, 3] - base[:, lower, :3, 3]  # 0.03 - 0.01 along the joint frame's z
+    assert np.allclose(np.linalg.norm(shift, axis=1), 0.02, atol=1e-12)
+
+
+@pytest.mark.parametrize("mutate, message", [
+    (lambda s: s.replace("<Constant name=\"function\"><value>0.01</value></Constant>",
+              "<LinearFunction name=\"function\"><coefficients>1 0</coefficients></LinearFunction>"),
+     "TransformAxis 'translation3': a function of no coordinate that is not constant (LinearFunction)"),
+    (lambda s: s.replace("<Constant name=\"function\"><value>0.01</value></Constant>",
+                         "<GCVSpline name=\"function\"><half_order>2</half_order><error_variance>0.5</error_variance>"
+                         "<x>0 1 2 3</x><y>0 1 0 1</y></GCVSpline>"),
+     "<error_variance> 0.5: a smoothing fit is not modelled"),
+    (lambda s: s.replace("<Constant name=\"function\"><value>0.01</value></Constant>",
+                         "<GCVSpline name=\"function\"><half_order>3</half_order><x>0 1 2 3</x><y>0 1 0 1</y></GCVSpline>"),
+     "GCVSpline: needs at least 6 points, got 4"),
+])
+def test_functions_opensim_would_not_read_as_we_do_are_named(tmp_path, mutate, message):
+    with pytest.raises(ModelError) as e:
+        explorer.read_osim(_write(tmp_path, mutate(model_xml())))
+    assert message in str(e.value) and str(e.value).startswith("m.osim: ") and "\n" not in str(e.value)
+
+
+def test_a_gcv_spline_in_a_joint_against_opensim(tmp_path):
+    """A GCVSpline (half order 3: quintic) driving a translation, read from the file as OpenSim fits it."""
+    osim = opensim_or_skip()
+    gcv = ("<GCVSpline name=\"function\"><half_order>3</half_order><x>-2 -1.1 -0.3 0.4 1.2 2</x>"
+           "<y>0.01 0.03 0.02 -0.01 0.015 0.04</y></GCVSpline>")
+    text = model_xml().replace(
+        "<PiecewiseLinearFunction name=\"function\"><x>-2 -1 -0.3 0.4 1.2 2</x><y>0.01 0.03 0.02 -0.01 0.015 0.04</y></PiecewiseLinearFunction>", gcv)
+    assert gcv in text
+    path = _write(tmp_path, text)
+    model = explorer.read_osim(path)
+    q = np.random.default_rng(8).uniform(-2.6, 2.6, size=(30, 3))  # beyond the knots too
+    sk, poses, geom = _synthetic_geometry(model, q)
+    m = osim.Model(str(path))
+    state = m.initSystem()
+    cs = m.getCoordinateSet()
+    mus = m.getMuscles().get("m1_r")
+    for i in range(len(q)):
+        for name, v in zip(sk.coordinate_names, q[i]):
+            cs.get(name).setValue(state, float(v), False)
+        m.realizePosition(state)
+        p = m.getBodySet().get("lower").getTransformInGround(state).p()
+        assert np.abs(poses.transforms[i, sk.index("lower"), :3, 3] - np.array([p[0], p[1], p[2]])).max() < 1e-12
+        assert abs(mus.computeMomentArm(state, cs.get("q2")) - geom.moment_arms[i, 0, 1]) < 1e-9

@@ -100,3 +100,94 @@ def test_live_opensim_functions():
     # OpenSim 4.6 reads <NaturalCubicSpline> as a SimmSpline.
     alias = osim.OpenSimObject.newInstanceOfType("NaturalCubicSpline")
     assert alias.getConcreteClassName() == "SimmSpline"
+
+
+# Models as OpenSim writes them (issue 17): committed references of the same form as LaiUhlrich2022's
+# (every muscle, every sampled coordinate over its own range, 18 moment-arm coordinates, both sides).
+WRITTEN = {"Rajagopal2016": "Rajagopal2016.osim", "subject01": "subject01_simbody.osim",
+           "LaiUhlrich2022_scaled": "LaiUhlrich2022_scaled.osim"}
+
+
+def _full_reference_geometry(model, ref):
+    dependent = {k.dependent for k in model.constraints}
+    cols = list(ref["coordinate_names"])
+    given = {c: ref["coordinate_values"][:, i] for i, c in enumerate(cols) if c not in dependent}
+    return explorer.path_geometry(model, given)
+
+
+def _full_reference_errors(model, ref):
+    """(coordinates, lengths, moment arms, body transforms): the largest |ours - OpenSim|."""
+    geom = _full_reference_geometry(model, ref)
+    cols = list(ref["coordinate_names"])
+    assert list(ref["muscle_names"]) == geom.muscles
+    coords = np.abs(geom.coordinates - ref["coordinate_values"][:, [cols.index(c) for c in geom.coordinate_names]]).max()
+    arms = max(np.abs(geom.moment_arm(str(c)) - ref["moment_arms"][..., k]).max()
+               for k, c in enumerate(ref["moment_arm_coordinates"]))
+    sk = kinematics.skeleton(model)
+    x = kinematics.forward_kinematics(sk, ref["coordinate_values"][:, [cols.index(c) for c in sk.coordinate_names]]).transforms
+    bodies = np.abs(x - ref["body_transforms"][:, [list(ref["body_names"]).index(b) for b in sk.bodies]]).max()
+    return coords, np.abs(geom.lengths - ref["lengths"]).max(), arms, bodies
+
+
+@pytest.mark.parametrize("name", list(WRITTEN))
+def test_models_as_opensim_writes_them_against_committed_reference(name):
+    ref = np.load(REFERENCE / f"{name}_opensim.npz")
+    model = explorer.read_osim(explorer.osim.loading.ASSETS / "osim" / WRITTEN[name])
+    assert len(ref["lengths"]) >= 100 and len(ref["moment_arm_coordinates"]) == 18
+    sampled = list(ref["sampled_coordinates"])
+    assert "hip_flexion_r" in sampled and "knee_angle_r" in sampled and "lumbar_extension" in sampled
+    if name == "Rajagopal2016":  # the wrists' UniversalJoints moved too
+        assert {"wrist_flex_r", "wrist_dev_r", "wrist_flex_l", "wrist_dev_l"} <= set(sampled)
+    coords, lengths, arms, bodies = _full_reference_errors(model, ref)
+    assert coords == 0 and bodies < 1e-12
+    assert lengths < TOL and arms < TOL  # measured 2e-15 m and 1e-14 m, wrapped paths included
+
+
+def _scale_with_opensim(osim, source, out, seed, mass):
+    """`source` scaled by OpenSim's own Model.scale: non-uniform factors per body, a target mass."""
+    m = osim.Model(str(source))
+    state = m.initSystem()
+    rng = np.random.default_rng(seed)
+    scales = osim.ScaleSet()
+    for i in range(m.getBodySet().getSize()):
+        s = osim.Scale()
+        s.setSegmentName(m.getBodySet().get(i).getName())
+        s.setScaleFactors(osim.Vec3(*rng.uniform(0.85, 1.25, 3)))
+        s.setApply(True)
+        scales.cloneAndAppend(s)
+    assert m.scale(state, scales, True, float(mass))
+    m.printToXML(str(out))
+
+
+@pytest.mark.opensim
+@pytest.mark.parametrize("name, mass", [("LaiUhlrich2022", 61.5), ("gait2354", 88.0)])
+def test_a_model_scaled_by_opensim_at_test_time(tmp_path, name, mass):
+    osim = opensim_or_skip()
+    path = tmp_path / f"{name}_scaled.osim"
+    _scale_with_opensim(osim, bundled_osim(name), path, seed=5, mass=mass)
+    model = explorer.read_osim(path)
+    generic = explorer.load_model(name)
+    assert sum(b.mass for b in model.bodies.values()) == pytest.approx(mass, rel=1e-12)
+    assert model.bodies["femur_r"].mass != generic.bodies["femur_r"].mass
+    res = explorer.evaluate(model, random_postures(12, seed=9, wide=True))
+    m = osim.Model(str(path))
+    state = m.initSystem()
+    coords = m.getCoordinateSet()
+    arm_coords = [coords.get(c) for c in muscles.MOMENT_ARM_COORDINATES]
+    couplers = [osim.CoordinateCouplerConstraint.safeDownCast(m.getConstraintSet().get(i))
+                for i in range(m.getConstraintSet().getSize())]
+    worst_len = worst_arm = 0.0
+    for i in range(len(res.postures)):
+        for c, v in zip(res.coordinate_names, res.coordinates[i]):
+            coords.get(c).setValue(state, float(v), False)
+        for cc in couplers:  # the patellae, by OpenSim's own coupler function
+            x = coords.get(cc.getIndependentCoordinateNames().get(0)).getValue(state)
+            scale = float(cc.getPropertyByName("scale_factor").toString())
+            coords.get(cc.getDependentCoordinateName()).setValue(state, scale * cc.getFunction().calcValue(osim.Vector(1, x)), False)
+        m.realizePosition(state)
+        for j, mname in enumerate(res.muscles):
+            mus = m.getMuscles().get(mname)
+            worst_len = max(worst_len, abs(mus.getLength(state) - res.lengths[i, j]))
+            for k, c in enumerate(arm_coords):
+                worst_arm = max(worst_arm, abs(mus.computeMomentArm(state, c) - res.moment_arms[i, j, k]))
+    assert worst_len < TOL and worst_arm < TOL  # measured ~1e-15 m and ~1e-14 m

@@ -200,3 +200,45 @@ def test_cached_and_whole_batch_ankles_agree(lai):
     parts = np.concatenate([sagittal.model_coordinates(sm, p[i:i + 100]) for i in range(0, len(p), 100)])
     assert np.abs(whole - parts).max() < 1e-12
     assert np.array_equal(parts[:100], sagittal.model_coordinates(sm, p[:100]))
+
+
+def _without(text: str, body: str, joint_tag: str, joint: str) -> str:
+    """The .osim text without one <Body> and its joint."""
+    import re
+
+    text = re.sub(rf'<Body name="{body}">.*?</Body>', "", text, count=1, flags=re.S)
+    text = re.sub(rf'<{joint_tag} name="{joint}">.*?</{joint_tag}>', "", text, count=1, flags=re.S)
+    muscles = re.findall(r'<Thelen2003Muscle name="[^"]+">.*?</Thelen2003Muscle>', text, flags=re.S)
+    for m in muscles:  # and the muscles on it
+        if f"/bodyset/{body}<" in m:
+            text = text.replace(m, "")
+    return text
+
+
+def test_a_model_without_a_torso_is_refused_in_one_line(tmp_path):
+    """A leg-only model (no trunk above the pelvis): refused, naming the torso (README, Models)."""
+    text = (ASSETS / "osim" / "gait2354_simbody.osim").read_text()
+    path = tmp_path / "legs.osim"
+    path.write_text(_without(text, "torso", "CustomJoint", "back"))
+    with pytest.raises(ModelError) as e:
+        sagittal.sagittal_model(explorer.read_osim(path))  # the file itself reads
+    assert "no body 'torso'" in str(e.value) and "without a torso is not read" in str(e.value) and "\n" not in str(e.value)
+
+
+def test_a_held_joint_in_the_chain_is_refused_naming_it(tmp_path):
+    """An EllipsoidJoint is read at its defaults only: as the knee it is refused."""
+    import re
+
+    text = (ASSETS / "osim" / "gait2354_simbody.osim").read_text()
+    knee = re.search(r'<CustomJoint name="knee_r">.*?</CustomJoint>', text, flags=re.S).group(0)
+    frames = "".join(re.search(rf"<{tag}>.*?</{tag}>", knee, flags=re.S).group(0)
+                     for tag in ("socket_parent_frame", "socket_child_frame", "frames"))
+    coords = ("<coordinates>" + "".join(f'<Coordinate name="{n}"><default_value>0</default_value><range>-2 2</range></Coordinate>'
+                                        for n in ("knee_angle_r", "knee_e2", "knee_e3")) + "</coordinates>")
+    ellipsoid = f'<EllipsoidJoint name="knee_r">{frames}{coords}<radii_x_y_z>0.01 0.01 0.01</radii_x_y_z></EllipsoidJoint>'
+    path = tmp_path / "ell.osim"
+    path.write_text(text.replace(knee, ellipsoid))
+    model = explorer.read_osim(path)  # reads (the knee held at its defaults) ...
+    with pytest.raises(ModelError) as e:  # ... but the 4-link model needs it to move
+        sagittal.sagittal_model(model)
+    assert "EllipsoidJoint 'knee_r' gives the knee angle" in str(e.value) and "\n" not in str(e.value)

@@ -1,0 +1,140 @@
+"""explorer.osim.joints: every joint type OpenSim 4.x writes, as the transform axes of a CustomJoint.
+Each exact type against an independent rotation product here and against OpenSim 4.6 live at random
+coordinates; the EllipsoidJoint at its defaults; the rest refused in one line."""
+
+import numpy as np
+import pytest
+
+import explorer
+from explorer.errors import ModelError
+from explorer.osim import joints
+from explorer.paths import kinematics
+
+from ..conftest import opensim_or_skip
+from ..synthetic import frames, model_xml
+
+# type -> number of coordinates
+EXACT = {"UniversalJoint": 2, "GimbalJoint": 3, "BallJoint": 3, "FreeJoint": 6, "SliderJoint": 1, "PlanarJoint": 3}
+RADII = (0.1, 0.2, 0.3)
+ELLIPSOID_DEFAULTS = (0.3, -0.2, 0.5)
+
+
+def _body(name):
+    return (f'<Body name="{name}"><mass>0.7</mass><mass_center>0.01 0.02 0.03</mass_center>'
+            f'<inertia>0.01 0.02 0.03 0 0 0</inertia><attached_geometry /></Body>')
+
+
+def _coord(name, default):
+    return f'<Coordinate name="{name}"><default_value>{default}</default_value><range>-3 3</range></Coordinate>'
+
+
+def _joint(tag, name, parent, child, coords, extra=""):
+    offsets = frames(parent, "0.03 -0.1 0.02", "0.3 -0.2 0.1", child, "0.01 0.05 -0.02", "-0.1 0.4 0.2")
+    return f'<{tag} name="{name}">{offsets}<coordinates>{coords}</coordinates>{extra}</{tag}>'
+
+
+def joints_xml() -> str:
+    """The synthetic model with one extra body on `lower` per exact joint type and one on `upper`
+    through an EllipsoidJoint."""
+    bodies, extra = [], []
+    for i, (tag, k) in enumerate(EXACT.items()):
+        bodies.append(_body(f"b{i}"))
+        extra.append(_joint(tag, f"j{i}", "lower", f"b{i}", "".join(_coord(f"b{i}_q{c}", 0.1 * (c + 1)) for c in range(k))))
+    bodies.append(_body("ell"))
+    coords = "".join(_coord(f"ell_q{c}", d) for c, d in enumerate(ELLIPSOID_DEFAULTS))
+    extra.append(_joint("EllipsoidJoint", "je", "upper", "ell", coords, f"<radii_x_y_z>{' '.join(map(str, RADII))}</radii_x_y_z>"))
+    return model_xml(extra_joint="\n".join(extra)).replace("</objects></BodySet>", "\n".join(bodies) + "</objects></BodySet>")
+
+
+@pytest.fixture(scope="module")
+def path(tmp_path_factory):
+    p = tmp_path_factory.mktemp("joints") / "joints.osim"
+    p.write_text(joints_xml())
+    return p
+
+
+def _rot(axis, a):
+    k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]], float)
+    return np.eye(3) + np.sin(a) * k + (1 - np.cos(a)) * k @ k
+
+
+def _relative(sk, x, child):
+    """The child's pose in its joint's parent offset frame, times the child offset: X_FM."""
+    j = next(j for j in sk.joints if j.child == child)
+    parent = x[sk.index(j.parent)]
+    f = np.eye(4)
+    f[:3, :3], f[:3, 3] = kinematics.xyz_body_fixed(j.parent_orientation), j.parent_offset
+    m = np.eye(4)
+    m[:3, :3], m[:3, 3] = kinematics.xyz_body_fixed(j.child_orientation), j.child_offset
+    return np.linalg.inv(parent @ f) @ x[sk.index(child)] @ m
+
+
+def test_each_exact_type_is_its_rotation_sequence(path):
+    """Independently of the axis tables: R_FM and p_FM from the coordinates by hand."""
+    model = explorer.read_osim(path)
+    sk = kinematics.skeleton(model)
+    rng = np.random.default_rng(4)
+    q = rng.uniform(-1.5, 1.5, size=(1, len(sk.coordinate_names)))
+    x = kinematics.forward_kinematics(sk, q).transforms[0]
+    ex, ey, ez = np.eye(3)
+    for i, tag in enumerate(EXACT):
+        v = [q[0, sk.coordinate_index(f"b{i}_q{c}")] for c in range(EXACT[tag])]
+        xyz = _rot(ex, v[0]) @ _rot(ey, v[1]) @ _rot(ez, v[2]) if len(v) >= 3 else None
+        r, p = {
+            "UniversalJoint": lambda: (_rot(ex, v[0]) @ _rot(ey, v[1]), np.zeros(3)),
+            "GimbalJoint": lambda: (xyz, np.zeros(3)),
+            "BallJoint": lambda: (xyz, np.zeros(3)),
+            "FreeJoint": lambda: (xyz, np.array(v[3:])),
+            "SliderJoint": lambda: (np.eye(3), np.array([v[0], 0, 0])),
+            "PlanarJoint": lambda: (_rot(ez, v[0]), np.array([v[1], v[2], 0])),
+        }[tag]()
+        xfm = _relative(sk, x, f"b{i}")
+        assert np.abs(xfm[:3, :3] - r).max() < 1e-12 and np.abs(xfm[:3, 3] - p).max() < 1e-12, tag
+    # The EllipsoidJoint at its defaults: body-fixed XYZ, the origin at (a n_x, b n_y, c n_z), n its z axis.
+    assert [j.held for j in model.joints if j.child == "ell"] == ["EllipsoidJoint"]
+    r = _rot(ex, ELLIPSOID_DEFAULTS[0]) @ _rot(ey, ELLIPSOID_DEFAULTS[1]) @ _rot(ez, ELLIPSOID_DEFAULTS[2])
+    held = _relative(sk, kinematics.forward_kinematics(sk, kinematics.default_coordinates(sk, 1)).transforms[0], "ell")
+    assert np.abs(held[:3, :3] - r).max() < 1e-12
+    assert np.abs(held[:3, 3] - np.array(RADII) * r[:, 2]).max() < 1e-12
+
+
+def test_every_joint_type_against_opensim(path):
+    osim = opensim_or_skip()
+    model = explorer.read_osim(path)
+    sk = kinematics.skeleton(model)
+    m = osim.Model(str(path))
+    state = m.initSystem()
+    cs = m.getCoordinateSet()
+    rng = np.random.default_rng(0)
+    worst = 0.0
+    for trial in range(8):
+        q = kinematics.default_coordinates(sk, 1)
+        if trial:  # the ellipsoid's coordinates stay at their defaults: it is read there only
+            moving = [k for k, c in enumerate(sk.coordinate_names) if not c.startswith("ell")]
+            q[0, moving] = rng.uniform(-1.5, 1.5, len(moving))
+        for name, v in zip(sk.coordinate_names, q[0]):
+            cs.get(name).setValue(state, float(v), False)
+        m.realizePosition(state)
+        x = kinematics.forward_kinematics(sk, q).transforms[0]
+        for b, body in enumerate(sk.bodies):
+            t = m.getBodySet().get(body).getTransformInGround(state)
+            r = np.array([[t.R().get(i, k) for k in range(3)] for i in range(3)])
+            p = np.array([t.p()[k] for k in range(3)])
+            worst = max(worst, np.abs(x[b, :3, :3] - r).max(), np.abs(x[b, :3, 3] - p).max())
+    assert worst < 1e-12
+
+
+@pytest.mark.parametrize("tag", ["ScapulothoracicJoint", "ConstantCurvatureJoint"])
+def test_a_type_whose_kinematics_are_not_modelled_is_refused_in_one_line(tmp_path, tag):
+    text = model_xml(extra_joint=_joint(tag, "odd", "lower", "extra", _coord("odd_q", 0))).replace(
+        "</objects></BodySet>", _body("extra") + "</objects></BodySet>")
+    p = tmp_path / "m.osim"
+    p.write_text(text)
+    with pytest.raises(ModelError) as e:
+        explorer.read_osim(p)
+    assert str(e.value).startswith(f"m.osim: {tag} 'odd': joint type {tag} is not supported") and "\n" not in str(e.value)
+
+
+def test_the_tables_name_every_type_once():
+    assert set(joints.EXACT) | joints.HELD | {"CustomJoint", "WeldJoint"} == joints.SUPPORTED
+    assert not set(joints.EXACT) & joints.HELD
