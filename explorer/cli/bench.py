@@ -23,9 +23,18 @@ from explorer.dynamics.posture import INITIAL_POSTURE
 from explorer.dynamics.sagittal_model import sagittal_model
 
 # Targets (one posture ms, full grid ms): the issues' figures; LaiUhlrich2022 (wrapping, 40 muscles)
-# has its own.
+# has its own, and so has any model with wrap cylinders (its scaled forms, Rajagopal2016, ...).
 TARGETS = {"LaiUhlrich2022": (2.0, 300.0)}
 DEFAULT_TARGETS = (0.5, 60.0)  # gait2354 and gait2392
+
+
+def targets(model) -> tuple[tuple[float, float], bool]:
+    """(one posture ms, full grid ms) for `model`, and whether the gait models' moonshot applies."""
+    if model.name in TARGETS:
+        return TARGETS[model.name], False
+    if any(b.wrap_objects for b in model.bodies.values()):
+        return TARGETS["LaiUhlrich2022"], False
+    return DEFAULT_TARGETS, True
 
 
 def _median_ms(fn, repeats: int) -> tuple[float, float]:
@@ -97,13 +106,13 @@ def run(args) -> None:
     _, peak = tracemalloc.get_traced_memory()
     tracemalloc.stop()
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
-    one_target, grid_target = TARGETS.get(model.name, DEFAULT_TARGETS)
+    (one_target, grid_target), moonshot = targets(model)
     print(f"explorer bench: model {model.name}, {len(res.muscles)} right-side muscles, {pinned}, "
           f"load average {load:.1f} on {os.cpu_count()} cores")
     print("  evaluate() with its defaults; medians, wall clock and (CPU time of this thread)")
     print(f"  one posture, everything (moment arms, M, potentials):     {single:8.3f} ms ({single_cpu:.3f})  (target <= {one_target:g} ms)")
     print(f"  full grid, {len(grid)} postures:                          {grid_ms:8.1f} ms ({grid_cpu:.1f})  "
-          f"(target <= {grid_target:g} ms" + (", moonshot <= 30 ms)" if model.name not in TARGETS else ")"))
+          f"(target <= {grid_target:g} ms" + (", moonshot <= 30 ms)" if moonshot else ")"))
     print(f"  peak memory for the grid (tracemalloc):                  {peak / 2**20:8.1f} MiB")
     from explorer.trials import trial as tr
 
