@@ -284,3 +284,19 @@ def test_a_gcv_spline_in_a_joint_against_opensim(tmp_path):
         p = m.getBodySet().get("lower").getTransformInGround(state).p()
         assert np.abs(poses.transforms[i, sk.index("lower"), :3, 3] - np.array([p[0], p[1], p[2]])).max() < 1e-12
         assert abs(mus.computeMomentArm(state, cs.get("q2")) - geom.moment_arms[i, 0, 1]) < 1e-9
+
+
+def test_the_older_opencap_model_reads_as_the_same_family():
+    """LaiArnoldModified2017_poly_withArms_weldHand (OpenCap before LaiUhlrich2022, what older
+    sessions were scaled from) differs from LaiUhlrich2022 in its name and four pelvis ranges only:
+    the same bodies, joints, muscles and wraps, so the same geometry (which is OpenSim's, above)."""
+    old = explorer.read_osim(explorer.osim.loading.ASSETS / "osim" / "LaiArnoldModified2017_poly_withArms_weldHand.osim")
+    new = explorer.read_osim(explorer.osim.loading.ASSETS / "osim" / LAI)
+    assert old.name == "LaiArnoldModified2017_poly_withArms_weldHand"
+    assert list(old.bodies) == list(new.bodies) and [m.name for m in old.muscles] == [m.name for m in new.muscles]
+    changed = [c for c in new.coordinates if old.coordinates[c].range != new.coordinates[c].range]
+    assert sorted(changed) == ["pelvis_rotation", "pelvis_tx", "pelvis_ty", "pelvis_tz"]
+    post = random_postures(30, seed=4)
+    a, b = explorer.evaluate(old, post), explorer.evaluate(new, post)
+    assert np.array_equal(a.lengths, b.lengths) and np.array_equal(a.moment_arms, b.moment_arms)
+    assert np.array_equal(a.support, b.support)
