@@ -10,7 +10,7 @@ import pytest
 from explorer.errors import ModelError
 from explorer.osim import functions as fn
 
-from ..conftest import REFERENCE, opensim_or_skip
+from tests.support import REFERENCE, opensim_or_skip
 
 TOL = 1e-11  # measured: 5e-13 at worst (half order 4, 17 knots), ~1e-15 for cubic and quintic
 
@@ -75,6 +75,7 @@ def test_round_trip_through_the_json_form():
     assert np.array_equal(again(t), f(t)) and again.half_order == 3
 
 
+@pytest.mark.opensim
 def test_live_opensim_gcv_spline(tmp_path):
     osim = opensim_or_skip()
     rng = np.random.default_rng(11)

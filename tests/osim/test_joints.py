@@ -10,8 +10,8 @@ from explorer.errors import ModelError
 from explorer.osim import joints
 from explorer.paths import kinematics
 
-from ..conftest import opensim_or_skip
-from ..synthetic import frames, model_xml
+from tests.support import opensim_or_skip
+from tests.support.synthetic import frames, model_xml
 
 # type -> number of coordinates
 EXACT = {"UniversalJoint": 2, "GimbalJoint": 3, "BallJoint": 3, "FreeJoint": 6, "SliderJoint": 1, "PlanarJoint": 3}
@@ -98,6 +98,7 @@ def test_each_exact_type_is_its_rotation_sequence(path):
     assert np.abs(held[:3, 3] - np.array(RADII) * r[:, 2]).max() < 1e-12
 
 
+@pytest.mark.opensim
 def test_every_joint_type_against_opensim(path):
     osim = opensim_or_skip()
     model = explorer.read_osim(path)

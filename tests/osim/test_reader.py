@@ -264,6 +264,7 @@ def test_functions_opensim_would_not_read_as_we_do_are_named(tmp_path, mutate, m
     assert message in str(e.value) and str(e.value).startswith("m.osim: ") and "\n" not in str(e.value)
 
 
+@pytest.mark.opensim
 def test_a_gcv_spline_in_a_joint_against_opensim(tmp_path):
     """A GCVSpline (half order 3: quintic) driving a translation, read from the file as OpenSim fits it."""
     osim = opensim_or_skip()
