@@ -1,6 +1,6 @@
 """explorer.osim.joints: every joint type OpenSim 4.x writes, as the transform axes of a CustomJoint.
 Each exact type against an independent rotation product here and against OpenSim 4.6 live at random
-coordinates; the EllipsoidJoint at its defaults; the rest refused in one line."""
+coordinates; the EllipsoidJoint and ScapulothoracicJoint at their defaults; the rest refused in one line."""
 
 import numpy as np
 import pytest
@@ -17,6 +17,10 @@ from tests.support.synthetic import frames, model_xml
 EXACT = {"UniversalJoint": 2, "GimbalJoint": 3, "BallJoint": 3, "FreeJoint": 6, "SliderJoint": 1, "PlanarJoint": 3}
 RADII = (0.1, 0.2, 0.3)
 ELLIPSOID_DEFAULTS = (0.3, -0.2, 0.5)
+SCAPULA_DEFAULTS = (0.4, -0.3, 0.2, 0.25)  # abduction, elevation, upward rotation, winging
+SCAPULA = ("<thoracic_ellipsoid_radii_x_y_z>0.07 0.15 0.08</thoracic_ellipsoid_radii_x_y_z>"
+           "<scapula_winging_axis_origin>-0.05 -0.02</scapula_winging_axis_origin>"
+           "<scapula_winging_axis_direction>0.4</scapula_winging_axis_direction>")
 
 
 def _body(name):
@@ -43,6 +47,9 @@ def joints_xml() -> str:
     bodies.append(_body("ell"))
     coords = "".join(_coord(f"ell_q{c}", d) for c, d in enumerate(ELLIPSOID_DEFAULTS))
     extra.append(_joint("EllipsoidJoint", "je", "upper", "ell", coords, f"<radii_x_y_z>{' '.join(map(str, RADII))}</radii_x_y_z>"))
+    bodies.append(_body("scap"))
+    coords = "".join(_coord(f"scap_q{c}", d) for c, d in enumerate(SCAPULA_DEFAULTS))
+    extra.append(_joint("ScapulothoracicJoint", "js", "upper", "scap", coords, SCAPULA))
     return model_xml(extra_joint="\n".join(extra)).replace("</objects></BodySet>", "\n".join(bodies) + "</objects></BodySet>")
 
 
@@ -91,7 +98,7 @@ def test_each_exact_type_is_its_rotation_sequence(path):
         xfm = _relative(sk, x, f"b{i}")
         assert np.abs(xfm[:3, :3] - r).max() < 1e-12 and np.abs(xfm[:3, 3] - p).max() < 1e-12, tag
     # The EllipsoidJoint at its defaults: body-fixed XYZ, the origin at (a n_x, b n_y, c n_z), n its z axis.
-    assert [j.held for j in model.joints if j.child == "ell"] == ["EllipsoidJoint"]
+    assert [j.held for j in model.joints if j.child in ("ell", "scap")] == ["EllipsoidJoint", "ScapulothoracicJoint"]
     r = _rot(ex, ELLIPSOID_DEFAULTS[0]) @ _rot(ey, ELLIPSOID_DEFAULTS[1]) @ _rot(ez, ELLIPSOID_DEFAULTS[2])
     held = _relative(sk, kinematics.forward_kinematics(sk, kinematics.default_coordinates(sk, 1)).transforms[0], "ell")
     assert np.abs(held[:3, :3] - r).max() < 1e-12
@@ -110,8 +117,8 @@ def test_every_joint_type_against_opensim(path):
     worst = 0.0
     for trial in range(8):
         q = kinematics.default_coordinates(sk, 1)
-        if trial:  # the ellipsoid's coordinates stay at their defaults: it is read there only
-            moving = [k for k, c in enumerate(sk.coordinate_names) if not c.startswith("ell")]
+        if trial:  # the held joints' coordinates stay at their defaults: they are read there only
+            moving = [k for k, c in enumerate(sk.coordinate_names) if not c.startswith(("ell", "scap"))]
             q[0, moving] = rng.uniform(-1.5, 1.5, len(moving))
         for name, v in zip(sk.coordinate_names, q[0]):
             cs.get(name).setValue(state, float(v), False)
@@ -125,7 +132,7 @@ def test_every_joint_type_against_opensim(path):
     assert worst < 1e-12
 
 
-@pytest.mark.parametrize("tag", ["ScapulothoracicJoint", "ConstantCurvatureJoint"])
+@pytest.mark.parametrize("tag", ["ConstantCurvatureJoint", "CantileverFreeBeamJoint"])
 def test_a_type_whose_kinematics_are_not_modelled_is_refused_in_one_line(tmp_path, tag):
     text = model_xml(extra_joint=_joint(tag, "odd", "lower", "extra", _coord("odd_q", 0))).replace(
         "</objects></BodySet>", _body("extra") + "</objects></BodySet>")
