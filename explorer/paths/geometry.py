@@ -102,6 +102,10 @@ def coordinate_values(model: Model, values: dict) -> np.ndarray:
             raise InputError(f"coordinate {name!r}: values are not numbers") from None
         if not np.all(np.isfinite(a)):
             raise InputError(f"coordinate {name!r}: non-finite value")
+        held = next((j for j in model.joints if j.held and name in j.coordinates), None)
+        if held is not None and np.any(a != model.coordinates[name].default):
+            raise InputError(f"{model.name}: coordinate {name!r} of {held.held} {held.name!r} is read only at its "
+                             f"default ({model.coordinates[name].default:g}): where its child goes elsewhere is not modelled")
         arrays[name] = a
     sizes = {len(a) for a in arrays.values()} - {1}
     if len(sizes) > 1:

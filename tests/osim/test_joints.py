@@ -146,3 +146,12 @@ def test_a_type_whose_kinematics_are_not_modelled_is_refused_in_one_line(tmp_pat
 def test_the_tables_name_every_type_once():
     assert set(joints.EXACT) | joints.HELD | {"CustomJoint", "WeldJoint"} == joints.SUPPORTED
     assert not set(joints.EXACT) & joints.HELD
+
+
+def test_a_held_joint_is_not_moved_silently(path):
+    from explorer.errors import InputError
+
+    model = explorer.read_osim(path)
+    explorer.path_geometry(model, {"ell_q0": ELLIPSOID_DEFAULTS[0], "q2": 0.3})  # its default: fine
+    with pytest.raises(InputError, match="coordinate 'scap_q3' of ScapulothoracicJoint 'js' is read only at its default"):
+        explorer.path_geometry(model, {"scap_q3": [0.25, 0.5]})
