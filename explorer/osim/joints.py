@@ -55,7 +55,7 @@ def fixed_axes(reader, j, where: str, coords: list[str], coordinates: dict) -> t
     if j.tag in HELD:
         need = 3 if j.tag == "EllipsoidJoint" else 4
         if len(coords) != need:
-            raise reader.fail(f"{where}: an {j.tag} needs exactly {need} coordinates, got {len(coords)}")
+            raise reader.fail(f"{where}: {'an' if j.tag[0] in 'AEIOU' else 'a'} {j.tag} needs exactly {need} coordinates, got {len(coords)}")
         q = np.array([coordinates[c].default for c in coords], float)
         if j.tag == "EllipsoidJoint":
             r, p = _ellipsoid(reader.floats(j, "radii_x_y_z", where, 3), q)

@@ -7,6 +7,7 @@ element and the file, so that no result is silently different from OpenSim's.
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import numpy as np
@@ -21,6 +22,7 @@ from explorer.osim.validation import validate
 
 _FUNCTION_TAGS = {"Constant", "LinearFunction", "SimmSpline", "NaturalCubicSpline", "GCVSpline",
                   "PiecewiseLinearFunction", "MultiplierFunction", "PolynomialFunction"}
+_SCOPED_TAG = re.compile(rb"(</?[A-Za-z_][\w.-]*)::")
 _QUADRANTS = {"all", "x", "+x", "-x", "y", "+y", "-y", "z", "+z", "-z"}
 _WRAP_METHODS = {"hybrid", "midpoint", "axial"}
 _SUPPORTED_POINTS = {"PathPoint", "ConditionalPathPoint", "MovingPathPoint"}
@@ -105,7 +107,9 @@ class _Reader:
 
     def read(self) -> Model:
         try:
-            root = SafeET.parse(self.path).getroot()
+            # OpenSim writes some nested property names with C++ scope (HuntCrossleyForce::ContactParametersSet),
+            # which its own parser takes and a namespace-aware XML parser does not: spelt A__B here, read as before.
+            root = SafeET.fromstring(_SCOPED_TAG.sub(rb"\1__", self.path.read_bytes()))
         except FileNotFoundError:
             raise ModelError(f"{self.path}: no such model file") from None
         except SafeET.ParseError as e:

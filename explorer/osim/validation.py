@@ -12,7 +12,8 @@ from explorer.osim.model import Model
 
 def validate(model: Model) -> Model:
     """Refuse a model no body could have (returns it unchanged otherwise): every number finite,
-    every body's mass > 0 and its inertia symmetric with positive principal moments."""
+    every body's mass > 0 and its inertia symmetric with no negative principal moment (a zero one,
+    a point mass or a thin rod, OpenSim 4.6 loads and uses: leg6dof9musc's toes, 0, 0, 0.0009)."""
     src = Path(model.source).name
 
     def finite(where: str, *values) -> None:
@@ -34,8 +35,8 @@ def validate(model: Model) -> Model:
             raise ModelError(f"{src}: {where}: inertia is not a symmetric 3x3 matrix")
         moments = np.linalg.eigvalsh(inertia)
         shown = ", ".join(f"{m:.4g}" for m in moments)
-        if not (moments > 0).all():
-            raise ModelError(f"{src}: {where}: inertia principal moments {shown} kg m^2, all must be > 0")
+        if not (moments >= -1e-12 * max(scale, 1e-300)).all():  # rounding of eigvalsh on a zero moment
+            raise ModelError(f"{src}: {where}: inertia principal moments {shown} kg m^2, none may be negative")
         # The triangle inequality (largest moment <= sum of the other two) is not enforced: OpenSim
         # 4.6 loads and uses such an inertia unchanged, and LaiUhlrich2022's toes (like early gait23
         # models') carry one (0.0001, 0.0002, 0.001 kg m^2).

@@ -172,8 +172,8 @@ def test_zero_or_negative_body_mass_osim(tmp_path, mass):
 
 
 @pytest.mark.parametrize("inertia, message", [
-    ("0.001 0.001 -0.001 0 0 0", "all must be > 0"),
-    ("0.001 0.001 0 0 0 0", "all must be > 0"),
+    ("0.001 0.001 -0.001 0 0 0", "none may be negative"),
+    ("0.001 -0.002 0.001 0 0 0", "none may be negative"),
     ("0.001 0.001 nan 0 0 0", "non-finite"),
 ])
 def test_physically_impossible_inertia_osim(tmp_path, inertia, message):

@@ -99,8 +99,10 @@ def _wrap_on_tip(objects: str):
 
 
 @pytest.mark.parametrize("mutate, message", [
+    (lambda s: s.replace("<PinJoint name=\"pin\">", "<ConstantCurvatureJoint name=\"pin\">").replace("</PinJoint>", "</ConstantCurvatureJoint>"),
+     "ConstantCurvatureJoint 'pin': joint type ConstantCurvatureJoint is not supported: where it puts its child is not modelled"),
     (lambda s: s.replace("<PinJoint name=\"pin\">", "<ScapulothoracicJoint name=\"pin\">").replace("</PinJoint>", "</ScapulothoracicJoint>"),
-     "ScapulothoracicJoint 'pin': joint type ScapulothoracicJoint is not supported: where it puts its child is not modelled"),
+     "ScapulothoracicJoint 'pin': a ScapulothoracicJoint needs exactly 4 coordinates, got 1"),
     (lambda s: s.replace("<PinJoint name=\"pin\">", "<UniversalJoint name=\"pin\">").replace("</PinJoint>", "</UniversalJoint>"),
      "UniversalJoint 'pin': a UniversalJoint needs exactly 2 coordinate(s), got 1"),
     (lambda s: s.replace("<LinearFunction name=\"function\"><coefficients>1 0", "<StepFunction name=\"function\"><coefficients>1 0").replace("</coefficients></LinearFunction></TransformAxis>", "</coefficients></StepFunction></TransformAxis>"),
@@ -304,3 +306,40 @@ def test_the_older_opencap_model_reads_as_the_same_family():
     a, b = explorer.evaluate(old, post), explorer.evaluate(new, post)
     assert np.array_equal(a.lengths, b.lengths) and np.array_equal(a.moment_arms, b.moment_arms)
     assert np.array_equal(a.support, b.support)
+
+
+def test_a_zero_principal_moment_is_read_as_opensim_reads_it(tmp_path):
+    """leg6dof9musc's toes carry inertia 0, 0, 0.0009 kg m^2 (a thin rod); OpenSim 4.6 loads it, and so do we."""
+    text = bundled_osim("gait2354").read_text()
+    start = text.index('<Body name="toes_r">')
+    end = text.index("</Body>", start)
+    import re
+
+    part = re.sub(r"<inertia>[^<]*</inertia>", "<inertia>0 0 0.0009046 0 0 0</inertia>", text[start:end], count=1)
+    path = _write(tmp_path, text[:start] + part + text[end:])
+    model = explorer.read_osim(path)
+    assert np.array_equal(np.diag(model.bodies["toes_r"].inertia), [0, 0, 0.0009046])
+    res = explorer.evaluate(model, random_postures(5, seed=1))
+    assert np.isfinite(res.support).all() and np.isfinite(res.mass_matrix).all()
+    with pytest.raises(ModelError, match="toes_r': inertia principal moments .* none may be negative"):
+        explorer.read_osim(_write(tmp_path, text[:start] + part.replace("0 0 0.0009046", "0 -1e-4 0.0009046") + text[end:], "neg.osim"))
+    osim = opensim_or_skip()
+    m = osim.Model(str(path))
+    m.initSystem()
+    moments = m.getBodySet().get("toes_r").getInertia().getMoments()
+    assert [moments[i] for i in range(3)] == [0.0, 0.0, 0.0009046]
+
+
+def test_scoped_property_names_as_opensim_writes_them(tmp_path):
+    """OpenSim writes a contact force's parameter set as <HuntCrossleyForce::ContactParametersSet>
+    (ToyLandingModel, DynamicJumperModel): not a namespace-aware XML name, read all the same."""
+    force = ("<HuntCrossleyForce name=\"contact\"><HuntCrossleyForce::ContactParametersSet name=\"p\"><objects>"
+             "<HuntCrossleyForce::ContactParameters><stiffness>1e8</stiffness></HuntCrossleyForce::ContactParameters>"
+             "</objects></HuntCrossleyForce::ContactParametersSet></HuntCrossleyForce>")
+    text = model_xml().replace("<ForceSet name=\"forceset\"><objects>", "<ForceSet name=\"forceset\"><objects>" + force)
+    assert force in text
+    model = explorer.read_osim(_write(tmp_path, text))
+    plain = explorer.read_osim(_write(tmp_path, model_xml(), "plain.osim"))
+    assert [m.name for m in model.muscles] == ["m1_r"]
+    q = np.random.default_rng(2).uniform(-1, 1, size=(5, 3))
+    assert np.array_equal(_synthetic_geometry(model, q)[2].lengths, _synthetic_geometry(plain, q)[2].lengths)
