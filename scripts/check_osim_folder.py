@@ -37,14 +37,17 @@ def compare(path: Path, postures: np.ndarray) -> str:
             if cc is not None:
                 x = coords.get(cc.getIndependentCoordinateNames().get(0)).getValue(state)
                 scale = float(cc.getPropertyByName("scale_factor").toString())
-                coords.get(cc.getDependentCoordinateName()).setValue(state, scale * cc.getFunction().calcValue(osim.Vector(1, x)), False)
+                value = scale * cc.getFunction().calcValue(osim.Vector(1, x))
+                coords.get(cc.getDependentCoordinateName()).setValue(state, value, False)
         m.realizePosition(state)
         for j, name in enumerate(res.muscles):
             mus = m.getMuscles().get(name)
             worst_length = max(worst_length, abs(mus.getLength(state) - res.lengths[i, j]))
             for k, c in enumerate(muscles.MOMENT_ARM_COORDINATES):
-                worst_arm = max(worst_arm, abs(mus.computeMomentArm(state, coords.get(c)) - res.moment_arms[i, j, k]))
-    return f"{len(res.muscles)} muscles, max |length - OpenSim| {worst_length:.1e} m, max |moment arm - OpenSim| {worst_arm:.1e} m"
+                arm = mus.computeMomentArm(state, coords.get(c))
+                worst_arm = max(worst_arm, abs(arm - res.moment_arms[i, j, k]))
+    return (f"{len(res.muscles)} muscles, max |length - OpenSim| {worst_length:.1e} m, "
+            f"max |moment arm - OpenSim| {worst_arm:.1e} m")
 
 
 def main():

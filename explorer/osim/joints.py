@@ -55,7 +55,8 @@ def fixed_axes(reader, j, where: str, coords: list[str], coordinates: dict) -> t
     if j.tag in HELD:
         need = 3 if j.tag == "EllipsoidJoint" else 4
         if len(coords) != need:
-            raise reader.fail(f"{where}: {'an' if j.tag[0] in 'AEIOU' else 'a'} {j.tag} needs exactly {need} coordinates, got {len(coords)}")
+            article = "an" if j.tag[0] in "AEIOU" else "a"
+            raise reader.fail(f"{where}: {article} {j.tag} needs exactly {need} coordinates, got {len(coords)}")
         q = np.array([coordinates[c].default for c in coords], float)
         if j.tag == "EllipsoidJoint":
             r, p = _ellipsoid(reader.floats(j, "radii_x_y_z", where, 3), q)
@@ -65,7 +66,8 @@ def fixed_axes(reader, j, where: str, coords: list[str], coordinates: dict) -> t
                                     reader.number(j, "scapula_winging_axis_direction", where), q)
         return _constant_axes(r, p)
     raise reader.fail(f"{where}: joint type {j.tag} is not supported: where it puts its child is not modelled "
-                      f"(read: CustomJoint, WeldJoint, {', '.join(sorted(EXACT))}; {', '.join(sorted(HELD))} at its defaults)")
+                      f"(read: CustomJoint, WeldJoint, {', '.join(sorted(EXACT))}; "
+                      f"{', '.join(sorted(HELD))} at its defaults)")
 
 
 def _rotation(axis, angle: float) -> np.ndarray:

@@ -9,7 +9,6 @@ import pytest
 
 from explorer.errors import ModelError
 from explorer.osim import functions as fn
-
 from tests.support import REFERENCE, opensim_or_skip
 
 TOL = 1e-11  # measured: 5e-13 at worst (half order 4, 17 knots), ~1e-15 for cubic and quintic
@@ -34,6 +33,13 @@ def test_committed_opensim_values_and_slopes(ref):
         assert np.abs(f.derivative(t) - slope).max() < TOL, (m, len(x))
 
 
+def _piece_derivative(f, row, d, at):
+    """The d-th derivative of piece `row` of a GCVSpline at `at`, from its Taylor coefficients."""
+    c = f.pieces[row]
+    base = f.x[max(row - 1, 0)]
+    return sum(c[k] * factorial(k) / factorial(k - d) * (at - base) ** (k - d) for k in range(d, len(c)))
+
+
 def test_it_is_the_natural_interpolating_spline():
     """Through the knots; derivatives 0 .. 2m-2 continuous at every inner knot; m .. 2m-2 zero at the
     ends; beyond the ends a polynomial of degree m - 1 (its m-th derivative zero)."""
@@ -45,10 +51,8 @@ def test_it_is_the_natural_interpolating_spline():
         assert np.abs(f(x) - y).max() < 1e-12
         order = 2 * m
 
-        def derivative(row, d, at):
-            c = f.pieces[row]
-            base = f.x[max(row - 1, 0)]
-            return sum(c[k] * factorial(k) / factorial(k - d) * (at - base) ** (k - d) for k in range(d, order))
+        def derivative(row, d, at, f=f):
+            return _piece_derivative(f, row, d, at)
 
         for d in range(order - 1):
             scale = 1e-10 * max(abs(derivative(i, d, x[i])) for i in range(1, len(x)))  # relative to its size
@@ -84,7 +88,8 @@ def test_live_opensim_gcv_spline(tmp_path):
         y = np.cos(x) * 0.03
         path = tmp_path / "f.xml"
         path.write_text(f'<OpenSimDocument Version="40000"><GCVSpline name="f"><half_order>{m}</half_order>'
-                        f'<x>{" ".join(map(repr, x.tolist()))}</x><y>{" ".join(map(repr, y.tolist()))}</y></GCVSpline></OpenSimDocument>')
+                        f'<x>{" ".join(map(repr, x.tolist()))}</x><y>{" ".join(map(repr, y.tolist()))}</y>'
+                        '</GCVSpline></OpenSimDocument>')
         theirs = osim.Function.safeDownCast(osim.OpenSimObject.makeObjectFromFile(str(path)))
         ours = fn.gcv_spline(x, y, m)
         t = np.linspace(-0.7, 2.7, 69)

@@ -9,7 +9,6 @@ import explorer
 from explorer.errors import ModelError
 from explorer.osim import joints
 from explorer.paths import kinematics
-
 from tests.support import opensim_or_skip
 from tests.support.synthetic import frames, model_xml
 
@@ -46,11 +45,13 @@ def joints_xml() -> str:
         extra.append(_joint(tag, f"j{i}", "lower", f"b{i}", "".join(_coord(f"b{i}_q{c}", 0.1 * (c + 1)) for c in range(k))))
     bodies.append(_body("ell"))
     coords = "".join(_coord(f"ell_q{c}", d) for c, d in enumerate(ELLIPSOID_DEFAULTS))
-    extra.append(_joint("EllipsoidJoint", "je", "upper", "ell", coords, f"<radii_x_y_z>{' '.join(map(str, RADII))}</radii_x_y_z>"))
+    radii = f"<radii_x_y_z>{' '.join(map(str, RADII))}</radii_x_y_z>"
+    extra.append(_joint("EllipsoidJoint", "je", "upper", "ell", coords, radii))
     bodies.append(_body("scap"))
     coords = "".join(_coord(f"scap_q{c}", d) for c, d in enumerate(SCAPULA_DEFAULTS))
     extra.append(_joint("ScapulothoracicJoint", "js", "upper", "scap", coords, SCAPULA))
-    return model_xml(extra_joint="\n".join(extra)).replace("</objects></BodySet>", "\n".join(bodies) + "</objects></BodySet>")
+    text = model_xml(extra_joint="\n".join(extra))
+    return text.replace("</objects></BodySet>", "\n".join(bodies) + "</objects></BodySet>")
 
 
 @pytest.fixture(scope="module")
@@ -76,6 +77,19 @@ def _relative(sk, x, child):
     return np.linalg.inv(parent @ f) @ x[sk.index(child)] @ m
 
 
+def _expected(tag, v):
+    """R_FM and p_FM of each exact type at coordinates v, by hand."""
+    ex, ey, ez = np.eye(3)
+    if tag == "UniversalJoint":
+        return _rot(ex, v[0]) @ _rot(ey, v[1]), np.zeros(3)
+    if tag == "SliderJoint":
+        return np.eye(3), np.array([v[0], 0, 0])
+    if tag == "PlanarJoint":
+        return _rot(ez, v[0]), np.array([v[1], v[2], 0])
+    xyz = _rot(ex, v[0]) @ _rot(ey, v[1]) @ _rot(ez, v[2])  # Gimbal, Ball, Free
+    return xyz, np.array(v[3:]) if tag == "FreeJoint" else np.zeros(3)
+
+
 def test_each_exact_type_is_its_rotation_sequence(path):
     """Independently of the axis tables: R_FM and p_FM from the coordinates by hand."""
     model = explorer.read_osim(path)
@@ -86,15 +100,7 @@ def test_each_exact_type_is_its_rotation_sequence(path):
     ex, ey, ez = np.eye(3)
     for i, tag in enumerate(EXACT):
         v = [q[0, sk.coordinate_index(f"b{i}_q{c}")] for c in range(EXACT[tag])]
-        xyz = _rot(ex, v[0]) @ _rot(ey, v[1]) @ _rot(ez, v[2]) if len(v) >= 3 else None
-        r, p = {
-            "UniversalJoint": lambda: (_rot(ex, v[0]) @ _rot(ey, v[1]), np.zeros(3)),
-            "GimbalJoint": lambda: (xyz, np.zeros(3)),
-            "BallJoint": lambda: (xyz, np.zeros(3)),
-            "FreeJoint": lambda: (xyz, np.array(v[3:])),
-            "SliderJoint": lambda: (np.eye(3), np.array([v[0], 0, 0])),
-            "PlanarJoint": lambda: (_rot(ez, v[0]), np.array([v[1], v[2], 0])),
-        }[tag]()
+        r, p = _expected(tag, v)
         xfm = _relative(sk, x, f"b{i}")
         assert np.abs(xfm[:3, :3] - r).max() < 1e-12 and np.abs(xfm[:3, 3] - p).max() < 1e-12, tag
     # The EllipsoidJoint at its defaults: body-fixed XYZ, the origin at (a n_x, b n_y, c n_z), n its z axis.

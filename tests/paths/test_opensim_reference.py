@@ -126,7 +126,8 @@ def _full_reference_errors(model, ref):
     arms = max(np.abs(geom.moment_arm(str(c)) - ref["moment_arms"][..., k]).max()
                for k, c in enumerate(ref["moment_arm_coordinates"]))
     sk = kinematics.skeleton(model)
-    x = kinematics.forward_kinematics(sk, ref["coordinate_values"][:, [cols.index(c) for c in sk.coordinate_names]]).transforms
+    q = ref["coordinate_values"][:, [cols.index(c) for c in sk.coordinate_names]]
+    x = kinematics.forward_kinematics(sk, q).transforms
     bodies = np.abs(x - ref["body_transforms"][:, [list(ref["body_names"]).index(b) for b in sk.bodies]]).max()
     return coords, np.abs(geom.lengths - ref["lengths"]).max(), arms, bodies
 
@@ -185,7 +186,8 @@ def test_a_model_scaled_by_opensim_at_test_time(tmp_path, name, mass):
         for cc in couplers:  # the patellae, by OpenSim's own coupler function
             x = coords.get(cc.getIndependentCoordinateNames().get(0)).getValue(state)
             scale = float(cc.getPropertyByName("scale_factor").toString())
-            coords.get(cc.getDependentCoordinateName()).setValue(state, scale * cc.getFunction().calcValue(osim.Vector(1, x)), False)
+            value = scale * cc.getFunction().calcValue(osim.Vector(1, x))
+            coords.get(cc.getDependentCoordinateName()).setValue(state, value, False)
         m.realizePosition(state)
         for j, mname in enumerate(res.muscles):
             mus = m.getMuscles().get(mname)
