@@ -161,3 +161,14 @@ def test_a_held_joint_is_not_moved_silently(path):
     explorer.path_geometry(model, {"ell_q0": ELLIPSOID_DEFAULTS[0], "q2": 0.3})  # its default: fine
     with pytest.raises(InputError, match="coordinate 'scap_q3' of ScapulothoracicJoint 'js' is read only at its default"):
         explorer.path_geometry(model, {"scap_q3": [0.25, 0.5]})
+
+
+def test_the_json_form_keeps_every_joint_type(path):
+    from explorer.osim.json_form import from_json, to_json
+
+    model = explorer.read_osim(path)
+    again = from_json(to_json(model), "again.json")
+    assert [j.held for j in again.joints] == [j.held for j in model.joints]
+    sk, sk2 = kinematics.skeleton(model), kinematics.skeleton(again)
+    q = np.random.default_rng(6).uniform(-1, 1, size=(4, len(sk.coordinate_names)))
+    assert np.array_equal(kinematics.forward_kinematics(sk, q).transforms, kinematics.forward_kinematics(sk2, q).transforms)
