@@ -132,8 +132,9 @@ def test_opencap_file_for_laiuhlrich_is_read_with_its_own_signs(lai):
     assert (res.opensim_angles[:, 1] > 0).all()
 
 
+# (A LaiUhlrich2022 file into gait2354 proves its convention and is read with its signs since issue 17:
+# tests/trials/test_recording.py.)
 @pytest.mark.parametrize("file, model_name, message", [
-    ("opencap_sts_mocap_LaiUhlrich2022.mot", "gait2354", "has no coordinate\\(s\\) knee_angle_r_beta, knee_angle_l_beta, arm_flex_r"),
     ("opencap_sts_mocap.mot", "LaiUhlrich2022", "knee_angle_r is -83 deg \\(median\\), outside its range 0..140"),
     ("subject01_walk1_ik.mot", "LaiUhlrich2022", "knee_angle_r is -17 deg"),
 ])
@@ -167,8 +168,8 @@ def test_cli_trial_reads_with_the_chosen_model(tmp_path):
     ok = subprocess.run([sys.executable, "-m", "explorer", "trial", str(TRIALS / "opencap_sts_mocap_LaiUhlrich2022.mot"),
                          "--model", "LaiUhlrich2022", "--out", str(out)], capture_output=True, text=True, cwd=ROOT)
     assert ok.returncode == 0, ok.stderr
-    bad = subprocess.run([sys.executable, "-m", "explorer", "trial", str(TRIALS / "opencap_sts_mocap_LaiUhlrich2022.mot"),
-                          "--out", str(out)], capture_output=True, text=True, cwd=ROOT)
+    bad = subprocess.run([sys.executable, "-m", "explorer", "trial", str(TRIALS / "opencap_sts_mocap.mot"),
+                          "--model", "LaiUhlrich2022", "--out", str(out)], capture_output=True, text=True, cwd=ROOT)
     assert bad.returncode == 2 and "does not match model" in bad.stderr and "Traceback" not in bad.stderr
 
 

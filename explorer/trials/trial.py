@@ -3,7 +3,8 @@ angles, and ground reaction forces to mark when the right foot is on the ground.
 
 From OpenSim coordinates the 2D angles follow by inverting Eqs. 17-20 without assuming a flat
 foot (posture.sagittal_angles), so theta0 = pelvis_tilt + hip + knee + ankle may be non-zero.
-Only the sagittal coordinates enter the 2D model; the others in a file are read and ignored.
+Only the sagittal coordinates enter the 2D model; the others in a file are read and ignored
+(trials/recording.py: the file formats, units, state paths, columns a model lacks, sign conventions).
 A file is read whole and checked (frames present, time increasing, values finite) before a Trial
 exists: nothing half-read ever reaches a caller.
 """
@@ -17,8 +18,8 @@ import numpy as np
 
 from explorer.errors import InputError
 from explorer.osim.loading import ASSETS
+from explorer.trials import recording
 from explorer.trials.phases import Repetitions, com_over_foot, find_repetitions, rate_hz
-from explorer.dynamics.sagittal_model import file_postures
 from explorer.dynamics.posture import OPENSIM_COORDINATES, POSTURE_COLUMNS, as_postures, sagittal_angles
 
 TRIALS_DIR = ASSETS / "trials"
@@ -38,6 +39,7 @@ class Trial:
     postures: np.ndarray  # (T, 5) theta0..theta3, pelvic tilt, degrees
     marked: np.ndarray | None = None  # (T,) bool: stance or momentum-transfer frames, when known
     marked_label: str = ""  # what `marked` means ("stance", "momentum transfer")
+    notes: tuple[str, ...] = ()  # one line each: columns ignored, a file read with another model's signs
 
     @property
     def rate_hz(self) -> float:
@@ -58,78 +60,43 @@ def _check_time(time: np.ndarray, where: str) -> None:
 
 
 def _read_table(path: Path) -> tuple[dict[str, str], list[str], np.ndarray]:
-    """An OpenSim storage file: header lines up to `endheader`, a tab-separated column row, numbers."""
-    try:
-        lines = path.read_text().splitlines()
-    except FileNotFoundError:
-        raise InputError(f"{path}: no such file") from None
-    except UnicodeDecodeError:
-        raise InputError(f"{path}: not a text file") from None
-    header = {}
-    for i, line in enumerate(lines):
-        if line.strip().lower() == "endheader":
-            break
-        if "=" in line:
-            k, v = line.split("=", 1)
-            header[k.strip()] = v.strip()
-    else:
-        raise InputError(f"{path.name}: no 'endheader' line (not an OpenSim .mot/.sto file)")
-    rest = [ln for ln in lines[i + 1:] if ln.strip()]
-    if not rest:
-        raise InputError(f"{path.name}: no column names after 'endheader'")
-    columns = rest[0].split("\t") if "\t" in rest[0] else rest[0].split()
-    columns = [c.strip() for c in columns]
-    rows = []
-    for k, line in enumerate(rest[1:]):
-        parts = line.split()
-        if len(parts) != len(columns):
-            raise InputError(f"{path.name}: data row {k + 1} has {len(parts)} values for {len(columns)} columns")
-        try:
-            rows.append([float(p) for p in parts])
-        except ValueError:
-            raise InputError(f"{path.name}: data row {k + 1} has a non-numeric value") from None
-    data = np.array(rows, dtype=float).reshape(-1, len(columns))
-    if not len(data):
-        raise InputError(f"{path.name}: no frames (only a header)")
-    if not np.all(np.isfinite(data)):
-        r, c = np.argwhere(~np.isfinite(data))[0]
-        raise InputError(f"{path.name}: row {r + 1} column {columns[c]!r} is {data[r, c]}")
-    return header, columns, data
+    """An OpenSim storage file (or a CSV): header, column names, numbers (recording.read_table)."""
+    t = recording.read_table(path)
+    return t.header, t.columns, t.data
 
 
 def coordinates_to_postures(header: dict[str, str], columns: list[str], data: np.ndarray, where: str,
                             model=None) -> np.ndarray:
     """The one place a coordinates file's columns become (T, 5) postures (degrees). With a `model`, its
-    own sagittal coordinates and signs (sagittal.file_postures: e.g. LaiUhlrich2022's positive knee);
+    own sagittal coordinates and signs (recording.model_postures: e.g. LaiUhlrich2022's positive knee);
     without, gait2354's (OPENSIM_COORDINATES through the inverse of Eqs. 17-20). Angles in degrees or
-    radians per `inDegrees`."""
-    in_degrees = header.get("inDegrees", "yes").lower()
-    if in_degrees not in ("yes", "no"):
-        raise InputError(f"{where}: inDegrees={header['inDegrees']!r} (yes or no)")
+    radians per `inDegrees`; columns named by OpenSim 4 state paths are read as their coordinates."""
+    return _postures(recording.Table(header, list(columns), data), where, model)[0]
+
+
+def _postures(table, where: str, model=None) -> tuple[np.ndarray, list[str]]:
     if model is not None:
-        angular = [c != "time" and model.coordinates.get(c) is not None and model.coordinates[c].rotational for c in columns]
-        deg = np.where(angular, np.degrees(data), data) if in_degrees == "no" else data
-        return file_postures(model, columns, deg, where)
-    missing = [c for c in OPENSIM_COORDINATES if c not in columns]
+        return recording.model_postures(table, model, where)
+    names = [recording.coordinate_name(c) for c in table.columns]
+    missing = [c for c in OPENSIM_COORDINATES if c not in names]
     if missing:
         raise InputError(f"{where}: missing coordinate column(s) {', '.join(missing)}")
-    cols = np.stack([data[:, columns.index(c)] for c in OPENSIM_COORDINATES], axis=1)
-    if in_degrees == "no":
+    cols = np.stack([table.data[:, names.index(c)] for c in OPENSIM_COORDINATES], axis=1)
+    if not recording.in_degrees(table, where):
         cols = np.degrees(cols)
     # OPENSIM_COORDINATES order is ankle, knee, hip, lumbar, pelvis tilt (posture.OPENSIM_COLUMNS).
-    return sagittal_angles(cols)
+    return sagittal_angles(cols), []
 
 
 def read_mot(path: str | Path, model=None) -> Trial:
-    """An OpenSim coordinates file (`time` + coordinate columns; inDegrees=yes|no), read with `model`'s
-    coordinates and signs when given (coordinates_to_postures)."""
+    """An OpenSim coordinates file (.mot/.sto, or a CSV of coordinates: recording.read_table), read with
+    `model`'s coordinates and signs when given; what was ignored or read otherwise is in the Trial's notes."""
     path = Path(path)
-    header, columns, data = _read_table(path)
-    if "time" not in columns:
-        raise InputError(f"{path.name}: no 'time' column")
-    time = data[:, columns.index("time")]
+    table = recording.read_table(path)
+    time = recording.time_column(table, path.name)
     _check_time(time, path.name)
-    return Trial(path.stem, time, coordinates_to_postures(header, columns, data, path.name, model))
+    postures, notes = _postures(table, path.name, model)
+    return Trial(path.stem, time, postures, notes=tuple(notes))
 
 
 def read_sagittal_csv(path: str | Path) -> Trial:
@@ -177,8 +144,23 @@ def read_trial(path: str | Path, model=None) -> Trial:
     if suffix in (".mot", ".sto"):
         return read_mot(path, model)
     if suffix == ".csv":
-        return read_sagittal_csv(path)
+        return read_sagittal_csv(path) if _sagittal_csv(path) else read_mot(path, model)
     raise InputError(f"{path.name}: use an OpenSim .mot/.sto coordinates file or a .csv of sagittal angles")
+
+
+SAGITTAL_CSV = ("theta0", "theta1", "theta2", "theta3", "pelvic_tilt")
+
+
+def _sagittal_csv(path: Path) -> bool:
+    """A CSV of sagittal angles (a theta column in its header row), not of OpenSim coordinates."""
+    try:
+        with open(path, encoding="utf-8-sig", errors="replace") as f:
+            for line in f:
+                if line.strip() and not line.lstrip().startswith("#"):
+                    return "=" not in line and any(c.strip() in SAGITTAL_CSV for c in line.split(","))
+    except OSError:
+        pass  # read_sagittal_csv says what is wrong
+    return True
 
 
 def right_foot_stance(grf_path: str | Path, time: np.ndarray, right_heel_z: float | None = None,
