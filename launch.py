@@ -2,7 +2,7 @@
 """Start the sit-to-stand posture explorer in the browser.
 
     python launch.py [--host 127.0.0.1] [--port 8080] [--model PATH|NAME] [--exports DIR] [--trial PATH [--grf PATH]]
-                     [--lesson FILE] [--presenter] [--presenter-code CODE]
+                     [--session DIR|ZIP] [--lesson FILE] [--presenter] [--presenter-code CODE]
 """
 
 from __future__ import annotations
@@ -57,6 +57,8 @@ def main(argv=None) -> int:
                     "angles); default: the bundled motion-capture sit-to-stand (five rises)")
     ap.add_argument("--grf", default=None, help="ground reaction forces (.mot) marking the right foot's stance "
                     "(default: a *_grf.mot beside an *_ik.mot trial)")
+    ap.add_argument("--session", default=None, metavar="DIR|ZIP", help="an OpenCap session as it downloads (folder or "
+                    ".zip): the subject's scaled model, its trials listed in the Trial folder")
     ap.add_argument("--lesson", default=None, help="a lesson (.yaml/.json, see docs/lessons.md) to step through; "
                     "the bundled ones are in assets/lessons/")
     ap.add_argument("--presenter", action="store_true", help="the first tab opened from this machine (127.0.0.1) "
@@ -73,8 +75,26 @@ def main(argv=None) -> int:
     import explorer
     from explorer.app.server import App, BadHost, PortInUse
 
+    session = None
+    if a.session:
+        if a.model or a.trial:
+            print("error: --session: the session gives the model and the trials (no --model or --trial with it)",
+                  file=sys.stderr)
+            return 2
+        from explorer.trials.session import read_session
+
+        try:
+            session = read_session(a.session)
+            explorer.evaluate(session.model, [[0.0, 90.0, -90.0, 0.0]])  # fail now, not in the browser
+        except (explorer.ModelError, explorer.InputError, OSError) as e:
+            print(f"error: --session {a.session}: {str(e).splitlines()[0] if str(e) else type(e).__name__}",
+                  file=sys.stderr)
+            return 2
+        for n in session.notes:
+            print(f"note: {n}", file=sys.stderr)
+        print(f"Session {session.name}: {session.model_file}, {len(session.trials)} trial(s)", flush=True)
     try:
-        model = explorer.load_model(a.model) if a.model else explorer.load_model()
+        model = session.model if session else explorer.load_model(a.model) if a.model else explorer.load_model()
         explorer.evaluate(model, [[0.0, 90.0, -90.0, 0.0]])  # fail now, not in the browser
     except (explorer.ModelError, explorer.InputError, OSError) as e:
         print(f"error: --model {a.model}: {str(e).splitlines()[0] if str(e) else type(e).__name__}", file=sys.stderr)
@@ -104,7 +124,7 @@ def main(argv=None) -> int:
         return 2
     try:
         app = App(model, host=a.host, port=a.port, exports_dir=a.exports, trial=a.trial, grf=a.grf, lesson=lesson,
-                  presenter=a.presenter, code=code.upper() if code else None)
+                  presenter=a.presenter, code=code.upper() if code else None, session=session)
     except BadHost as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

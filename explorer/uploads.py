@@ -29,6 +29,9 @@ SECONDS = 30.0  # reading, meshes and one evaluation, in the child process
 CACHE_ENTRIES = 4
 PARALLEL = 2  # child processes at once; further uploads wait for a slot (within their own time limit)
 CHECK_POSTURE = ((0.0, 90.0, -90.0, 0.0),)  # the paper's seated posture: a model must evaluate there
+# An OpenCap session .zip: the model, the trials, maybe meshes (its videos are never read: better left out).
+SESSION_MAX_BYTES = 200 * 2**20
+SESSION_SECONDS = 60.0
 
 
 @dataclass(frozen=True)
@@ -78,6 +81,7 @@ class UploadCache:
 
 
 CACHE = UploadCache()
+SESSIONS = UploadCache(2)
 _slots = threading.BoundedSemaphore(PARALLEL)
 _ctx = None
 _ctx_lock = threading.Lock()
@@ -115,6 +119,17 @@ def _stance_job(path: str, time):
     from explorer.trials import trial
 
     return trial.right_foot_stance(path, time)
+
+
+def _session_job(path: str):
+    """In the child: the OpenCap session .zip at `path` (checked and extracted by read_session, which removes
+    what it extracted), its model evaluated once."""
+    import explorer
+    from explorer.trials.session import read_session
+
+    s = read_session(path)
+    explorer.evaluate(s.model, CHECK_POSTURE)
+    return s
 
 
 def _child(conn, job, path: str, args):
@@ -159,6 +174,29 @@ def read_trial_upload(name: str, data: bytes, model=None, *, max_bytes: int = MA
     if model is not None and model.osim_bytes is not None:
         model = replace(model, osim_bytes=None)  # the child needs the model, not its file's bytes too
     return run_reader(_trial_job, name, data, seconds, InputError, model)
+
+
+def read_session_upload(name: str, data: bytes, *, max_bytes: int = SESSION_MAX_BYTES, seconds: float = SESSION_SECONDS,
+                        cache: UploadCache | None = SESSIONS):
+    """An uploaded OpenCap session .zip (explorer.trials.session: entry names, sizes and inflated bytes
+    checked), read like a model upload: a Session whose model's source is "upload/<digest[:16]>/<model file>"
+    and holds its .osim bytes. Identical zips share one Session."""
+    name = _checked(name, data, max_bytes, (".zip",))
+    digest = hashlib.sha256(data).hexdigest()
+    hit = cache.get(digest) if cache is not None else None
+    if hit is not None:
+        return hit.session
+    s = run_reader(_session_job, name, data, seconds, InputError)
+    s = replace(s, source=name, model=replace(s.model, source=f"upload/{digest[:16]}/{s.model_file}"))
+    if cache is not None:
+        cache.put(SessionUpload(digest, s))
+    return s
+
+
+@dataclass(frozen=True)
+class SessionUpload:
+    digest: str
+    session: object  # explorer.trials.session.Session
 
 
 def read_stance_upload(name: str, data: bytes, time, *, max_bytes: int = MAX_BYTES, seconds: float = SECONDS):

@@ -167,3 +167,30 @@ def test_options_and_model_reload_the_grid(gait2354, gait2392):
     g = st.view.grid  # never the old model's grid
     assert st.view.model is gait2392 and (g is None or g.result.muscles == st.view.result.muscles)
     assert set(st.view.result.muscles) == set(explorer.right_side_muscles(gait2392))
+
+
+def test_a_session_gives_the_tab_its_model_and_then_its_trials(gait2354, tmp_path):
+    """load_session: the model first (evaluated: a model that cannot be evaluated changes nothing), then
+    "session" is heard with the state already holding it."""
+    import shutil
+
+    from explorer.osim.loading import bundled_osim
+    from explorer.trials.session import EXAMPLE_SESSION, read_session
+
+    root = tmp_path / "OpenCapData_example"
+    shutil.copytree(EXAMPLE_SESSION, root)
+    shutil.copy(bundled_osim("LaiUhlrich2022"), root / "OpenSimData" / "Model" / "LaiUhlrich2022_scaled.osim")
+    ses = read_session(root)
+    s = TabState(Caches(gait2354), gait2354, load_grid=False)
+    heard = []
+    s.subscribe("model", lambda m: heard.append(("model", m)))
+    s.subscribe("session", lambda x: heard.append(("session", x, s.session, s.model)))
+    s.load_session(ses)
+    assert heard == [("model", ses.model), ("session", ses, ses, ses.model)]
+    bad = type(ses)(**{**ses.__dict__, "model": explorer.load_model("gait2392")})
+    monkey = pytest.MonkeyPatch()
+    monkey.setattr("explorer.app.state.explorer.evaluate", lambda *a, **k: (_ for _ in ()).throw(explorer.ModelError("no")))
+    with pytest.raises(explorer.ModelError):
+        s.load_session(bad)
+    monkey.undo()
+    assert s.session is ses and s.model is ses.model

@@ -154,3 +154,43 @@ def test_uploaded_model_can_be_3d_checked_and_leaves_no_file(tmpdir_watch, gait2
     assert np.allclose(t.postures, trials.read_trial(ik, gait2354).postures)
     with pytest.raises(explorer.InputError, match="mine: its .osim file is not available"):
         opensim3d.check(replace(up.model, name="mine", osim_bytes=None), posture)
+
+
+def _session_zip(extra=()) -> bytes:
+    """The example session's layout zipped as OpenCap does (one top folder), the generic LaiUhlrich2022 as its
+    model (as the scaled one's name)."""
+    import io
+    import zipfile
+
+    from explorer.trials.session import EXAMPLE_SESSION
+
+    buf = io.BytesIO()
+    with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED) as z:
+        for p in sorted(EXAMPLE_SESSION.rglob("*")):
+            if p.is_file() and p.suffix != ".osim":
+                z.write(p, f"OpenCapData_x/{p.relative_to(EXAMPLE_SESSION).as_posix()}")
+        z.write(bundled_osim("LaiUhlrich2022"), "OpenCapData_x/OpenSimData/Model/LaiUhlrich2022_scaled.osim")
+        for name, data in extra:
+            z.writestr(name, data)
+    return buf.getvalue()
+
+
+def test_session_uploads(tmpdir_watch):
+    """A session .zip is read in a child process like a model (nothing left behind), its model named by the
+    upload; identical zips share one Session; a hostile zip or another kind of file is refused in one line."""
+    from explorer.uploads import read_session_upload
+
+    data = _session_zip()
+    cache = UploadCache(2)
+    s = read_session_upload("download.zip", data, cache=cache)
+    assert s.name == "OpenCapData_x" and s.source == "download.zip" and s.trial_files == ("squats1.mot", "STS1.mot")
+    digest = __import__("hashlib").sha256(data).hexdigest()
+    assert s.model.source == f"upload/{digest[:16]}/LaiUhlrich2022_scaled.osim"
+    assert s.model.osim_bytes == bundled_osim("LaiUhlrich2022").read_bytes() and [len(t.time) for t in s.trials] == [1346, 1328]
+    assert read_session_upload("again.zip", data, cache=cache) is s
+    with pytest.raises(explorer.InputError, match="^evil.zip: entry '../../x' points outside the session folder; refused$"):
+        read_session_upload("evil.zip", _session_zip([("../../x", b"x")]), cache=None)
+    with pytest.raises(explorer.InputError, match="s.osim: not a .zip file"):
+        read_session_upload("s.osim", data, cache=None)
+    with pytest.raises(explorer.InputError, match="over the 0 MB upload limit"):
+        read_session_upload("big.zip", data, max_bytes=1000, cache=None)

@@ -56,9 +56,10 @@ def _check_port(host: str, port: int):
 
 class App:
     def __init__(self, model, host="127.0.0.1", port=8080, exports_dir="exports", prewarm=True, trial=None,
-                 grf=None, lesson=None, presenter=False, code=None):
+                 grf=None, lesson=None, presenter=False, code=None, session=None):
         self.model = model
         self.trial, self.grf = trial, grf  # --trial / --grf: each tab's initial trial (default: the real motion-capture one)
+        self.session = session  # --session: an OpenCap session (its model is `model`) opened in every tab
         self.caches = Caches(model)
         self.exports_dir = Path(exports_dir)
         self.tabs: dict[int, Tab] = {}
@@ -109,7 +110,7 @@ class App:
             self._building += 1
         try:
             tab = Tab(client, self.caches, self.model, self.exports_dir, self._pool.submit, self.timing, self.trial,
-                      self.grf, self.classroom, self.lesson, self._address(cid))
+                      self.grf, self.classroom, self.lesson, self._address(cid), session=self.session)
         except Exception as e:  # noqa: BLE001
             with self._tabs_lock:
                 self._building -= 1

@@ -36,13 +36,15 @@ TITLE = "**Sit-to-stand IAA explorer** \u2014 4-link model (Schloemer & Siston)"
 
 class Tab:
     def __init__(self, client, caches, model, exports_dir, run, timing=None, trial=None, grf=None, hub=None,
-                 lesson=None, address=""):
+                 lesson=None, address="", session=None):
         self.client = client
         self.report = Reporter(client)
         client.scene.configure_default_lights(True, cast_shadow=False)  # shadows: most of a software-GL frame
         client.scene.configure_environment_map(None)
         browser.install(client)
         self.state = s = TabState(caches, model, run=run, timing=timing, report=self.report)
+        if session is not None:  # --session: the panels list its trials and name its model
+            s.load_session(session)
         res = s.view.result
         self.scene = Scene(client, meshes_for(s.cache, res.bodies), len(sagittal_muscles(res)[0]))
         s.subscribe("model", self._on_model)  # before the panels: they draw on the new scene nodes

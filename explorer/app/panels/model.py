@@ -10,6 +10,7 @@ from explorer import uploads
 from explorer.dynamics.contact import PIVOT_NAMES
 
 from explorer.app.jobs import upload_job
+from explorer.app.panels import session as sessions
 
 log = logging.getLogger("explorer.app")
 MODELS = {"gait2354 (default)": "gait2354", "gait2392": "gait2392", "LaiUhlrich2022 (OpenCap)": "LaiUhlrich2022"}
@@ -30,11 +31,13 @@ class ModelPanel:
         self.models = {}  # label -> Model (uploaded, or given with --model)
         self._silent = False
         with gui.add_folder("Model & groups", expand_by_default=False):
-            self.pick = gui.add_dropdown("Model", tuple(MODELS), initial_value=self._initial_label())
+            first = self._initial_label()  # a --model/--session model is listed too (viser needs it among the options)
+            self.pick = gui.add_dropdown("Model", tuple(MODELS) + tuple(self.models), initial_value=first)
             self.pick.on_update(lambda _: self._silent or report.guard("Model", self._on_pick))
             self.upload = gui.add_upload_button("Upload .osim", mime_type=".osim")
             self.upload.on_upload(lambda e: report.guard("Model upload", upload_job, state, "Model upload",
                                                          self._on_upload, e.target.value, report=report))
+            sessions.add_upload(gui, state, report, client)
             self.sum_groups = gui.add_checkbox("Sum muscle groups", False)
             self.sum_groups.on_update(lambda _: report.guard("Groups", state.set_display, self.sum_groups.value))
             self.info = gui.add_markdown(model_info(state.model))
@@ -44,9 +47,14 @@ class ModelPanel:
             for h in (self.pivot, self.bilateral, self.welded):
                 h.on_update(lambda _: report.guard("Model options", self._on_options))
         state.subscribe("model", lambda m: self._show_info(m))
+        state.subscribe("session", lambda ses: report.guard("Session", self._add_model, sessions.model_label(ses), ses.model))
 
     def _initial_label(self):
-        m = self.state.model
+        m, ses = self.state.model, self.state.session
+        if ses is not None and ses.model is m:
+            label = sessions.model_label(ses)
+            self.models[label] = m
+            return label
         for label, key in MODELS.items():
             if Path(m.source).stem == key:
                 return label
@@ -92,6 +100,17 @@ class ModelPanel:
         skipped = f"; {len(up.notes)} mesh(es) skipped: {up.notes[0]}" if up.notes else ""
         self.client.add_notification("Model loaded", f"{up.name}: {len(model.muscles)} muscles{skipped}",
                                      auto_close_seconds=6.0)
+
+    def _add_model(self, label, model):
+        """`model` (already the tab's: an OpenCap session's) listed and picked in the Model dropdown."""
+        self.models[label] = model
+        self._silent = True
+        try:
+            if label not in self.pick.options:
+                self.pick.options = tuple(self.pick.options) + (label,)
+            self.pick.value = label
+        finally:
+            self._silent = False
 
     def _show_info(self, model):
         from explorer.app.view_geometry import meshes_for

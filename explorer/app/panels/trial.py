@@ -17,6 +17,7 @@ from explorer.trials import trial as trials
 from explorer import uploads
 
 from explorer.app import gui_images
+from explorer.app.panels import session as sessions
 from explorer.app.jobs import upload_job
 from explorer.figures.trial_figures import CURVE_CHOICES, curve_members, figure4, frame_phase, repetitions_note, spread_image
 
@@ -62,6 +63,9 @@ class TrialPanel:
         self._silent = self._dragging = False
         with gui.add_folder("Trial", expand_by_default=False):
             self.info = gui.add_markdown("")
+            self.session_note = gui.add_markdown("")
+            self.session_pick = gui.add_dropdown("Session trial", ("-",), initial_value="-", visible=False)
+            self.session_pick.on_update(lambda _: self._silent or report.guard("Session trial", self._on_session_pick))
             self.frame_slider = gui.add_slider("Frame", min=0, max=1, step=1, initial_value=0)
             self.frame_slider.on_update(self._on_frame_slider)
             self.play = gui.add_button("Play")
@@ -84,6 +88,7 @@ class TrialPanel:
             self.upload = gui.add_upload_button("Load trial (.mot/.sto/.csv)", mime_type=".mot,.sto,.csv")
             self.upload.on_upload(lambda e: report.guard("Trial upload", upload_job, state, "Trial upload",
                                                          self._on_upload, e.target.value, report=report))
+            sessions.add_upload(gui, state, report, client)
             self.upload_grf = gui.add_upload_button("Stance from GRF (.mot)", mime_type=".mot,.sto")
             self.upload_grf.on_upload(lambda e: report.guard("GRF upload", upload_job, state, "GRF upload",
                                                              self._on_grf, e.target.value, report=report))
@@ -94,7 +99,11 @@ class TrialPanel:
         for ev in ("model", "options", "selected", "display"):
             state.subscribe(ev, lambda *_: report.guard("Figure 4", self._render))
         state.subscribe("frame", lambda f: self._show_marker())
-        self.load(trial_path or trials.DEFAULT_TRIAL, grf_path, show=False)
+        state.subscribe("session", lambda ses: report.guard("Session", self._take_session, ses))
+        if state.session is not None and trial_path is None:
+            self._take_session(state.session, show=False)
+        else:
+            self.load(trial_path or trials.DEFAULT_TRIAL, grf_path, show=False)
 
     def load(self, path, grf_path=None, show=True):
         self.show_trial(read_trial(path, grf_path, self.state.model), show)
@@ -115,10 +124,31 @@ class TrialPanel:
             self.state.show_frame(0)
         self._render()  # ends with the marker at the tab's current frame
 
+    def _take_session(self, s, show=True):
+        """An OpenCap session's trials listed (the state already holds its model); the first shown."""
+        first = sessions.first_trial(s)
+        self._silent = True
+        try:
+            self.session_pick.options = s.trial_files
+            self.session_pick.value = s.trial_files[first]
+            self.session_pick.visible = True
+        finally:
+            self._silent = False
+        self.session_note.content = sessions.describe(s)
+        self.show_trial(s.trials[first], show)
+
+    def _on_session_pick(self):
+        s = self.state.session
+        if s is None or self.session_pick.value not in s.trial_files:
+            return
+        self.show_trial(s.trials[s.trial_files.index(self.session_pick.value)])
+
     def _on_upload(self, f):
-        self.show_trial(uploads.read_trial_upload(f.name, f.content, self.state.model))  # no file stays behind
-        self.client.add_notification("Trial loaded", f"{f.name}: {len(self.state.trial.time)} frames",
-                                     auto_close_seconds=4.0)
+        t = uploads.read_trial_upload(f.name, f.content, self.state.model)  # no file stays behind
+        self.show_trial(t)
+        notes = f" Note: {' '.join(t.notes)}" if t.notes else ""
+        self.client.add_notification("Trial loaded", f"{f.name}: {len(self.state.trial.time)} frames.{notes}",
+                                     auto_close_seconds=10.0 if notes else 4.0)
 
     def _on_grf(self, f):
         t = self.state.trial
@@ -148,6 +178,8 @@ class TrialPanel:
             note += f"Shaded red: **{t.marked_label}** frames. "
         elif not self.reps.count:
             note += "No phase marked in this trial (a CSV `momentum_transfer` column or a GRF file marks one). "
+        if t.notes:
+            note += "".join(f"_Note: {n}_ " for n in t.notes)
         if "synthetic" in t.name:
             note += "The bundled trial is **synthetic** (generated, not recorded). "
         if s.sum_groups:

@@ -1,0 +1,51 @@
+"""An OpenCap session in a tab: given at launch (`--session DIR`) or uploaded as a .zip from the Trial or
+the Model folder (read by explorer.uploads in a child process, within size and time limits). Its model
+becomes the tab's and its trials are listed in the Trial folder."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+from explorer import uploads
+from explorer.app.jobs import upload_job
+
+UPLOAD_LABEL = "Open an OpenCap session (.zip)"
+_STS = re.compile(r"sts|sit", re.IGNORECASE)
+
+
+def add_upload(gui, state, report, client):
+    """The session upload button, in whichever folder is being built."""
+    button = gui.add_upload_button(UPLOAD_LABEL, mime_type=".zip")
+    button.on_upload(lambda e: report.guard("Session upload", upload_job, state, "Session upload", open_upload,
+                                            state, client, e.target.value, report=report))
+    return button
+
+
+def open_upload(state, client, f):
+    """On the upload workers: the zip read safely, then the tab takes its model and trials."""
+    if state.closed:
+        return
+    s = uploads.read_session_upload(f.name, f.content)
+    state.load_session(s)
+    more = f" Note: {s.notes[0]}" + (f" (+{len(s.notes) - 1} more)" if len(s.notes) > 1 else "") if s.notes else ""
+    client.add_notification("Session opened", f"{s.name}: {s.model_file}, {len(s.trials)} trial(s).{more}",
+                            auto_close_seconds=8.0)
+
+
+def model_label(s) -> str:
+    """The Model dropdown's entry for a session's model."""
+    return f"{Path(s.model_file).stem} (session)"
+
+
+def first_trial(s) -> int:
+    """The trial shown first: the first whose name says sit-to-stand (STS, sit), else the first."""
+    return next((i for i, name in enumerate(s.trial_files) if _STS.search(name)), 0)
+
+
+def describe(s) -> str:
+    """One paragraph: the subject and the trials (Markdown)."""
+    height = f", {s.height_m:g} m" if s.height_m is not None else ""
+    notes = "".join(f"\n\n_Note: {n}_" for n in s.notes)
+    return (f"Session **{s.name}**: model `{s.model_file}`, {s.mass_kg:.1f} kg{height}; "
+            f"{len(s.trials)} trial(s): " + ", ".join(f"`{n}`" for n in s.trial_files) + notes)
