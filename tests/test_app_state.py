@@ -169,18 +169,12 @@ def test_options_and_model_reload_the_grid(gait2354, gait2392):
     assert set(st.view.result.muscles) == set(explorer.right_side_muscles(gait2392))
 
 
-def test_a_session_gives_the_tab_its_model_and_then_its_trials(gait2354, tmp_path):
+def test_a_session_gives_the_tab_its_model_and_then_its_trials(gait2354):
     """load_session: the model first (evaluated: a model that cannot be evaluated changes nothing), then
     "session" is heard with the state already holding it."""
-    import shutil
-
-    from explorer.osim.loading import bundled_osim
     from explorer.trials.session import EXAMPLE_SESSION, read_session
 
-    root = tmp_path / "OpenCapData_example"
-    shutil.copytree(EXAMPLE_SESSION, root)
-    shutil.copy(bundled_osim("LaiUhlrich2022"), root / "OpenSimData" / "Model" / "LaiUhlrich2022_scaled.osim")
-    ses = read_session(root)
+    ses = read_session(EXAMPLE_SESSION)
     s = TabState(Caches(gait2354), gait2354, load_grid=False)
     heard = []
     s.subscribe("model", lambda m: heard.append(("model", m)))

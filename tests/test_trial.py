@@ -164,6 +164,18 @@ def test_squat_is_not_a_sit_to_stand(analysed):
     assert set(reps.phase) == {phases.OUTSIDE}
 
 
+@pytest.mark.parametrize("model_name", ["gait2354", "LaiUhlrich2022"])
+def test_the_squats_are_not_sit_to_stands_whatever_the_model(model_name):
+    """LaiUhlrich2022's COM comes within 11 % of the foot from the heel at the squat's bottom (gait2354's:
+    24 %): still balanced on the feet, no seated rest (phases.SEATED_COM_FOOT_FRACTION); every real
+    sit-to-stand still gives its five rises with that model."""
+    model = explorer.load_model(model_name)
+    for name in ("opencap_squat_mocap.mot",) + tuple(f"{n}.mot" for n in STS):
+        t = trial.load_trial(trial.TRIALS_DIR / name, model=model, bundled_as_written=True)
+        reps = trial.repetitions(t, explorer.evaluate(model, t.postures, paths=False))
+        assert reps.count == (0 if "squat" in name else 5), (name, reps.count)
+
+
 def test_walking_and_a_single_frame_are_not_sit_to_stands(gait2354, tmp_path):
     t = trial.read_trial(WALK)
     assert trial.repetitions(t, explorer.evaluate(gait2354, t.postures, paths=False)).count == 0

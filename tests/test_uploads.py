@@ -157,8 +157,7 @@ def test_uploaded_model_can_be_3d_checked_and_leaves_no_file(tmpdir_watch, gait2
 
 
 def _session_zip(extra=()) -> bytes:
-    """The example session's layout zipped as OpenCap does (one top folder), the generic LaiUhlrich2022 as its
-    model (as the scaled one's name)."""
+    """The example session zipped as OpenCap does (one top folder)."""
     import io
     import zipfile
 
@@ -167,9 +166,8 @@ def _session_zip(extra=()) -> bytes:
     buf = io.BytesIO()
     with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED) as z:
         for p in sorted(EXAMPLE_SESSION.rglob("*")):
-            if p.is_file() and p.suffix != ".osim":
+            if p.is_file():
                 z.write(p, f"OpenCapData_x/{p.relative_to(EXAMPLE_SESSION).as_posix()}")
-        z.write(bundled_osim("LaiUhlrich2022"), "OpenCapData_x/OpenSimData/Model/LaiUhlrich2022_scaled.osim")
         for name, data in extra:
             z.writestr(name, data)
     return buf.getvalue()
@@ -186,7 +184,10 @@ def test_session_uploads(tmpdir_watch):
     assert s.name == "OpenCapData_x" and s.source == "download.zip" and s.trial_files == ("squats1.mot", "STS1.mot")
     digest = __import__("hashlib").sha256(data).hexdigest()
     assert s.model.source == f"upload/{digest[:16]}/LaiUhlrich2022_scaled.osim"
-    assert s.model.osim_bytes == bundled_osim("LaiUhlrich2022").read_bytes() and [len(t.time) for t in s.trials] == [1346, 1328]
+    from explorer.trials.session import EXAMPLE_SESSION
+
+    own = (EXAMPLE_SESSION / "OpenSimData" / "Model" / "LaiUhlrich2022_scaled.osim").read_bytes()
+    assert s.model.osim_bytes == own and [len(t.time) for t in s.trials] == [1346, 1328]
     assert read_session_upload("again.zip", data, cache=cache) is s
     with pytest.raises(explorer.InputError, match="^evil.zip: entry '../../x' points outside the session folder; refused$"):
         read_session_upload("evil.zip", _session_zip([("../../x", b"x")]), cache=None)

@@ -44,10 +44,13 @@ STANDING_KNEE_DEG = 30.0  # the knee must reach this after a rise: the person st
 REST_S = 0.2
 REST_SPEED_DEG_S = 20.0
 ONSET_FRACTION = 0.05
-# A body balanced on its feet keeps its COM well inside the foot (the bundled squat: never nearer the
-# heel than 24 % of the foot's length); a seated one need not. A rest is seated when the COM comes
-# nearer the heel than this fraction of heel-to-toe length, or behind it.
-SEATED_COM_FOOT_FRACTION = 0.15
+# A body balanced on its feet keeps its COM inside the foot; a seated one need not. A rest is seated when
+# the COM comes nearer the heel than this fraction of heel-to-toe length, or behind it. Measured on the
+# bundled recordings (the rests' nearest approach to the heel): the squats never nearer than 24 % of the
+# foot in gait2354 but 11 % in LaiUhlrich2022 and its scaled form (arms and trunk put the COM further
+# back); the real sit-to-stand rests reach at most 2 % in front of the heel (smartphone video, gait2354),
+# most lie behind it. 7 % lies between the two.
+SEATED_COM_FOOT_FRACTION = 0.07
 
 
 @dataclass(frozen=True)

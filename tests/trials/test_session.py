@@ -15,7 +15,6 @@ import pytest
 
 import explorer
 from explorer.errors import InputError
-from explorer.osim.loading import bundled_osim
 from explorer.trials import session, trial
 
 from ..conftest import ROOT
@@ -41,12 +40,8 @@ def zip_folder(folder, dest, top=None, extra=()):
 
 
 @pytest.fixture(scope="module")
-def layout(tmp_path_factory):
-    """The example session's files with the generic LaiUhlrich2022 as its model (under the scaled model's name)."""
-    root = tmp_path_factory.mktemp("generic") / "OpenCapData_example"
-    shutil.copytree(EXAMPLE, root)
-    shutil.copy(bundled_osim("LaiUhlrich2022"), root / "OpenSimData" / "Model" / "LaiUhlrich2022_scaled.osim")
-    return root
+def layout():
+    return EXAMPLE
 
 
 @pytest.fixture(scope="module")
@@ -54,30 +49,29 @@ def example(layout):
     return session.read_session(layout)
 
 
-def test_a_session_folder(layout, example):
+def test_the_example_session(layout, example):
     s = example
     assert s.name == "OpenCapData_example" and s.model_file == "LaiUhlrich2022_scaled.osim" and s.height_m == 1.78
     assert s.metadata["mass_kg"] == 72.0 and s.metadata["openSimModel"] == "LaiUhlrich2022"
-    assert abs(s.mass_kg - 75.337) < 1e-9  # the generic model's bodies (the metadata's 72 kg: a note)
-    assert s.notes == ("sessionMetadata.yaml: mass_kg 72, but the model's bodies weigh 75.3 kg (the model's is used)",)
+    assert abs(s.mass_kg - 72.0) < 1e-9 and s.notes == ()  # OpenSim's Model.scale to the metadata's 72 kg
     assert s.trial_files == ("squats1.mot", "STS1.mot") and [t.name for t in s.trials] == ["squats1", "STS1"]
     assert [len(t.time) for t in s.trials] == [1346, 1328]
     own = trial.read_trial(layout / "OpenSimData" / "Kinematics" / "STS1.mot", s.model)
     np.testing.assert_array_equal(s.trials[1].postures, own.postures)  # read with the session's own model
 
 
-def test_a_session_on_the_command_line(tmp_path, layout):
+def test_the_example_session_on_the_command_line(tmp_path, layout):
     r = _cli("session", layout, "--json")
     assert r.returncode == 0, r.stderr
-    assert r.stderr.splitlines() == ["note: sessionMetadata.yaml: mass_kg 72, but the model's bodies weigh 75.3 kg "
-                                     "(the model's is used)"]
+    assert r.stderr == ""
     out = json.loads(r.stdout)
     assert list(out) == ["session", "model", "mass_kg", "height_m", "trials"]
     assert out["session"] == "OpenCapData_example" and out["model"] == "LaiUhlrich2022_scaled.osim"
-    assert abs(out["mass_kg"] - 75.337) < 1e-9 and out["height_m"] == 1.78
+    assert abs(out["mass_kg"] - 72.0) < 1e-9 and out["height_m"] == 1.78
     assert [list(t) for t in out["trials"]] == [["file", "frames", "rate_hz", "sit_to_stand", "repetitions"]] * 2
     squat, sts = out["trials"]
-    assert (squat["file"], squat["frames"], squat["rate_hz"]) == ("squats1.mot", 1346, 100.0)
+    assert (squat["file"], squat["frames"], squat["rate_hz"], squat["sit_to_stand"], squat["repetitions"]) == \
+        ("squats1.mot", 1346, 100.0, False, [])  # squats: no rise from a seated rest
     assert (sts["file"], sts["frames"], sts["rate_hz"], sts["sit_to_stand"]) == ("STS1.mot", 1328, 100.0, True)
     one = _cli("trial", layout / "OpenSimData" / "Kinematics" / "STS1.mot", "--model",
                layout / "OpenSimData" / "Model" / "LaiUhlrich2022_scaled.osim", "--phases", "--json")
@@ -98,7 +92,7 @@ def test_a_zip_reads_as_its_folder(tmp_path, layout, example):
         z = session.read_session(zip_folder(layout, tmp_path / f"{name}.zip", top, extra if top else ()))
         assert z.name == name and z.trial_files == example.trial_files and z.height_m == example.height_m
         assert z.model.source == f"{name}.zip/OpenSimData/Model/LaiUhlrich2022_scaled.osim"
-        assert z.model.osim_bytes == bundled_osim("LaiUhlrich2022").read_bytes()
+        assert z.model.osim_bytes == (layout / "OpenSimData" / "Model" / "LaiUhlrich2022_scaled.osim").read_bytes()
         for a, b in zip(z.trials, example.trials):
             np.testing.assert_array_equal(a.postures, b.postures)
     assert not list(tmp_path.glob("explorer_session_*"))
@@ -197,7 +191,7 @@ def _folder(tmp_path, models=("LaiUhlrich2022_scaled.osim",), trials=("STS1.mot"
     (root / "OpenSimData" / "Kinematics").mkdir(parents=True)
     src = EXAMPLE / "OpenSimData"
     for m in models:
-        shutil.copy(bundled_osim("LaiUhlrich2022"), root / "OpenSimData" / "Model" / m)
+        shutil.copy(src / "Model" / "LaiUhlrich2022_scaled.osim", root / "OpenSimData" / "Model" / m)
     for t in trials:
         shutil.copy(src / "Kinematics" / "STS1.mot", root / "OpenSimData" / "Kinematics" / t)
     if metadata is not None:
@@ -211,7 +205,7 @@ def test_metadata_and_its_faults(tmp_path):
     shutil.rmtree(tmp_path / "sess")
     s = session.read_session(_folder(tmp_path, metadata="mass_kg: 90\nheight_m: tall\n"))
     assert s.height_m is None and len(s.notes) == 2
-    assert "height_m 'tall' is not a positive number" in s.notes[0] and "mass_kg 90, but the model's bodies weigh 75.3 kg" in s.notes[1]
+    assert "height_m 'tall' is not a positive number" in s.notes[0] and "mass_kg 90, but the model's bodies weigh 72.0 kg" in s.notes[1]
     for text, message in (("a: &x [1]\nb: *x\n", "YAML aliases are not accepted"), ("- 1\n- 2\n", "not a mapping"),
                           ("a: [\n", "not valid YAML")):
         shutil.rmtree(tmp_path / "sess")
