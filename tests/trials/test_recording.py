@@ -16,7 +16,7 @@ import explorer
 from explorer.errors import InputError
 from explorer.trials import recording, trial
 
-from ..conftest import ROOT
+from tests.support import ROOT
 
 TRIALS = trial.TRIALS_DIR
 MOT = TRIALS / "opencap_sts_mocap.mot"
@@ -200,6 +200,7 @@ def opensim_files(tmp_path_factory):
     return out / "states.sto", out / "coordinates.csv"
 
 
+@pytest.mark.opensim
 def test_files_written_by_opensim_itself(opensim_files, gait, reference):
     states, csv = opensim_files
     assert "inDegrees" not in states.read_text()[:500] and "/jointset/" in states.read_text()[:2000]

@@ -17,7 +17,7 @@ import explorer
 from explorer.errors import InputError
 from explorer.trials import session, trial
 
-from ..conftest import ROOT
+from tests.support import ROOT
 
 EXAMPLE = session.EXAMPLE_SESSION
 
