@@ -4,12 +4,15 @@ becomes the tab's and its trials are listed in the Trial folder."""
 
 from __future__ import annotations
 
+import logging
 import re
+import time
 from pathlib import Path
 
 from explorer import uploads
 from explorer.app.jobs import upload_job
 
+log = logging.getLogger("explorer.app")
 UPLOAD_LABEL = "Open an OpenCap session (.zip)"
 _STS = re.compile(r"sts|sit", re.IGNORECASE)
 
@@ -26,8 +29,12 @@ def open_upload(state, client, f):
     """On the upload workers: the zip read safely, then the tab takes its model and trials."""
     if state.closed:
         return
+    began = time.perf_counter()
     s = uploads.read_session_upload(f.name, f.content)
+    read = time.perf_counter()
     state.load_session(s)
+    log.info("session %s opened: read in %.2f s, model and trials taken in %.2f s", s.name, read - began,
+             time.perf_counter() - read)
     more = f" Note: {s.notes[0]}" + (f" (+{len(s.notes) - 1} more)" if len(s.notes) > 1 else "") if s.notes else ""
     client.add_notification("Session opened", f"{s.name}: {s.model_file}, {len(s.trials)} trial(s).{more}",
                             auto_close_seconds=8.0)
