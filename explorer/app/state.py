@@ -7,8 +7,7 @@ presentation look). Panels change them only through the methods below and listen
 
     "view"      a new `View` (posture evaluated, muscle values and colour limit): the scene, live text
     "posture"   the posture was set by the state itself (preset, trial frame, search result): the sliders
-    "model", "options", "grid", "trial", "frame", "strength", "quantity", "selected", "display";
-    "session"   an OpenCap session opened (its model is the tab's; the trial panel lists its trials); state_teaching's
+    "model", "options", "grid", "trial", "frame", "strength", "quantity", "selected", "display"; state_teaching's
 
 The update path is built for many tabs on one small server: a burst of slider moves computes only the
 newest pending posture (latest wins); at most one computation per tab runs at a time, on the runner
@@ -31,6 +30,7 @@ from explorer.analyses.groups import GROUPS, model_muscle
 from explorer.analyses.quantities import QUANTITIES, Quantity
 
 from explorer.figures.colors import symmetric_limit
+from explorer.app.state_session import SessionMixin
 from explorer.app.state_teaching import TeachingMixin
 
 log = logging.getLogger("explorer.app")
@@ -72,7 +72,7 @@ def thread_runner(fn):
     threading.Thread(target=fn, daemon=True).start()
 
 
-class TabState(TeachingMixin):
+class TabState(TeachingMixin, SessionMixin):
     def __init__(self, caches, model, run=thread_runner, timing: list | None = None, report=None,
                  load_grid=True):
         self.caches = caches
@@ -92,7 +92,6 @@ class TabState(TeachingMixin):
         self.heat_axes = ("theta1", "theta3")  # the heatmap's x and y grid axes
         self.trial = None
         self.frame = 0
-        self.session = None  # an OpenCap session (explorer.trials.session.Session) opened in this tab
         self.grid = None
         self.closed = False
         self._scheduled = False
@@ -200,15 +199,6 @@ class TabState(TeachingMixin):
         if presentation is not None:
             self.presentation = bool(presentation)
         self._notify("display")
-
-    def load_session(self, session):
-        """An OpenCap session: its model becomes the tab's (evaluated first: a session whose model cannot be
-        evaluated changes nothing), then the panels hear of its trials."""
-        if session.model is not self.model:
-            self.set_model(session.model)
-        with self._lock:
-            self.session = session
-        self._notify("session", session)
 
     def load_trial(self, trial):
         with self._lock:

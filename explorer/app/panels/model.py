@@ -10,7 +10,7 @@ from explorer import uploads
 from explorer.dynamics.contact import PIVOT_NAMES
 
 from explorer.app.jobs import upload_job
-from explorer.app.panels import session as sessions
+from explorer.app import sessions
 
 log = logging.getLogger("explorer.app")
 MODELS = {"gait2354 (default)": "gait2354", "gait2392": "gait2392", "LaiUhlrich2022 (OpenCap)": "LaiUhlrich2022"}

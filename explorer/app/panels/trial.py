@@ -17,7 +17,7 @@ from explorer.trials import trial as trials
 from explorer import uploads
 
 from explorer.app import gui_images
-from explorer.app.panels import session as sessions
+from explorer.app import sessions
 from explorer.app.jobs import upload_job
 from explorer.figures.trial_figures import CURVE_CHOICES, curve_members, figure4, frame_phase, repetitions_note, spread_image
 
