@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from explorer.cli import session
+from explorer.cli.session import add_parser as add_session_parser, cmd_session, print_notes
 from explorer.errors import InputError, ModelError
 from explorer.dynamics.evaluation import Options, Result, evaluate
 from explorer.osim.loading import load_model
@@ -169,7 +169,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_model_options(ex)
 
     sub.add_parser("serve", add_help=False, help="the explorer in the browser (explorer serve --help for its options)")
-    session.add_parser(sub)
+    add_session_parser(sub)
 
     be = sub.add_parser("bench", help="time one posture, the whole grid, and OpenSim doing the same")
     be.add_argument("--repeats", type=_positive(int, "repetitions"), default=200,
@@ -324,7 +324,7 @@ def cmd_trial(args) -> None:
             raise InputError(f"{path}: use a .png, .svg or .csv file name for --figure4")
     model = load_model(args.model)
     t = tr.load_trial(args.file, args.grf, args.threshold, model)  # with the model's own coordinates and signs
-    session.print_notes(t.notes)
+    print_notes(t.notes)
     start = time.perf_counter()
     res = evaluate(model, t.postures, options=Options(args.pivot, args.bilateral, args.welded_foot), paths=False)
     elapsed = time.perf_counter() - start
@@ -373,7 +373,7 @@ def cmd_compare_trials(args) -> None:
         raise InputError(f"--figure4 {args.figure4}: its folder {str(args.figure4.parent)!r} does not exist")
     model = load_model(args.model)
     a, b = tr.load_trial(args.a, model=model), tr.load_trial(args.b, model=model)
-    session.print_notes(a.notes + b.notes)
+    print_notes(a.notes + b.notes)
     opts = Options(args.pivot, args.bilateral, args.welded_foot)
     cmp = agreement.compare_trials(model, a, b, options=opts)
     if args.figure4 is not None:
@@ -479,7 +479,7 @@ def cmd_bench(args) -> None:
 
 COMMANDS = {"evaluate": cmd_evaluate, "grid": cmd_grid, "trial": cmd_trial, "compare-trials": cmd_compare_trials,
             "compare": cmd_compare, "search": cmd_search, "check3d": cmd_check3d, "explain": cmd_explain,
-            "bench": cmd_bench, "session": session.cmd_session}
+            "bench": cmd_bench, "session": cmd_session}
 
 
 def main(argv: list[str] | None = None) -> int:
