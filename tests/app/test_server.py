@@ -159,3 +159,16 @@ def test_launch_with_another_bundled_model_sets_up_the_whole_tab(model, tmp_path
     finally:
         p.terminate()
         p.wait(10)
+
+
+def test_launch_with_a_bad_session_exits_2_in_one_line(tmp_path):
+    """--session: a folder that is no session, or a session with --model, is one line and status 2."""
+    from explorer.trials.session import EXAMPLE_SESSION
+
+    (tmp_path / "empty").mkdir()
+    for args, says in ((["--session", str(tmp_path / "empty")], "no model (no OpenSimData/Model/*.osim)"),
+                       (["--session", str(EXAMPLE_SESSION), "--model", "gait2354"], "no --model or --trial with it")):
+        p = subprocess.run([sys.executable, str(ROOT / "launch.py"), "--port", "1", *args], cwd=tmp_path,
+                           capture_output=True, text=True, timeout=120)
+        err = p.stderr.strip().splitlines()
+        assert p.returncode == 2 and len(err) == 1 and err[0].startswith("error: --session") and says in err[0], p.stderr

@@ -6,8 +6,6 @@ installed. The rises and postures must come out the same; what was ignored is sa
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -16,7 +14,7 @@ import explorer
 from explorer.errors import InputError
 from explorer.trials import recording, trial
 
-from tests.support import ROOT
+from tests.support import ROOT, run_cli
 
 TRIALS = trial.TRIALS_DIR
 MOT = TRIALS / "opencap_sts_mocap.mot"
@@ -58,7 +56,7 @@ def in_radians(table):
 
 
 def _cli(*args):
-    return subprocess.run([sys.executable, "-m", "explorer", *map(str, args)], capture_output=True, text=True, cwd=ROOT)
+    return run_cli(*args, cwd=ROOT)
 
 
 def test_extra_columns_renamed_translations_and_radians_give_the_rises_with_one_note(tmp_path, source, reference):

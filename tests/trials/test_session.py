@@ -6,8 +6,6 @@ from __future__ import annotations
 import json
 import shutil
 import stat
-import subprocess
-import sys
 import zipfile
 
 import numpy as np
@@ -17,13 +15,13 @@ import explorer
 from explorer.errors import InputError
 from explorer.trials import session, trial
 
-from tests.support import ROOT
+from tests.support import ROOT, run_cli
 
 EXAMPLE = session.EXAMPLE_SESSION
 
 
 def _cli(*args):
-    return subprocess.run([sys.executable, "-m", "explorer", *map(str, args)], capture_output=True, text=True, cwd=ROOT)
+    return run_cli(*args, cwd=ROOT)
 
 
 def zip_folder(folder, dest, top=None, extra=()):
