@@ -230,3 +230,30 @@ def test_models_and_trials_of_a_session(tmp_path):
         session.read_session(_folder(tmp_path, models=()))
     with pytest.raises(InputError, match="no such session folder or .zip"):
         session.read_session(tmp_path / "nothing")
+
+
+@pytest.mark.opensim
+def test_an_older_opencap_session_reads_too(tmp_path):
+    """Older sessions carry LaiArnoldModified2017_poly_withArms_weldHand_scaled.osim: the generic (bundled)
+    scaled here by OpenSim 4.6's own Model.scale (1.1 uniformly, to 70 kg), as OpenCap's pipeline writes it."""
+    osim = pytest.importorskip("opensim")
+    from explorer.osim.loading import ASSETS
+
+    root = _folder(tmp_path, models=(), metadata="mass_kg: 70.0\nheight_m: 1.7\n"
+                   "openSimModel: LaiArnoldModified2017_poly_withArms_weldHand\n")
+    model = osim.Model(str(ASSETS / "osim" / "LaiArnoldModified2017_poly_withArms_weldHand.osim"))
+    state = model.initSystem()
+    scales = osim.ScaleSet()
+    for i in range(model.getBodySet().getSize()):
+        sc = osim.Scale()
+        sc.setSegmentName(model.getBodySet().get(i).getName())
+        sc.setScaleFactors(osim.Vec3(1.1))
+        sc.setApply(True)
+        scales.cloneAndAppend(sc)
+    assert model.scale(state, scales, True, 70.0)
+    model.printToXML(str(root / "OpenSimData" / "Model" / "LaiArnoldModified2017_poly_withArms_weldHand_scaled.osim"))
+    s = session.read_session(root)
+    assert s.model_file == "LaiArnoldModified2017_poly_withArms_weldHand_scaled.osim" and s.notes == ()
+    assert abs(s.mass_kg - 70.0) < 1e-6 and s.height_m == 1.7 and s.trial_files == ("STS1.mot",)
+    reps = trial.repetitions(s.trials[0], explorer.evaluate(s.model, s.trials[0].postures, paths=False))
+    assert reps.count == 5
