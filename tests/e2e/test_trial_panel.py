@@ -48,3 +48,17 @@ def test_squat_is_not_a_sit_to_stand_and_synthetic_has_one_rise(page):
     page.get_by_role("button", name="Bundled synthetic trial").click()
     wait_text(page, "synthetic_sit_to_stand", timeout=30000)
     wait_text(page, "1 repetition (seat-off")
+
+
+def test_a_recording_with_a_column_the_model_lacks_says_so(page, tmp_path):
+    """The note the CLI prints on stderr is shown in the panel: the bundled trial with its pelvis translations
+    renamed as another lab writes them."""
+    f = tmp_path / "lab.mot"
+    f.write_text((TRIALS_DIR / "opencap_sts_mocap.mot").read_text().replace("pelvis_tx", "pelvis.pos.x", 1))
+    open_folder(page, "Trial")
+    wait_text(page, "5 repetitions")
+    with page.expect_file_chooser() as fc:
+        page.get_by_role("button", name="Load trial (.mot/.sto/.csv)").first.click()
+    fc.value.set_files(str(f))
+    wait_text(page, "lab \u2014 frame 1/1328", timeout=30000)
+    wait_text(page, "lab.mot: ignored 1 column(s) 3DGaitModel2354 has no coordinate for: pelvis.pos.x", timeout=30000)
