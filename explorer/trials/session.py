@@ -229,8 +229,9 @@ def _extract(zf: zipfile.ZipFile, zname: str, tmp: Path, stem: str) -> Path:
     roots = {parts[:i] for _, parts in entries for i in range(len(parts)) if parts[i:i + 1] == ("OpenSimData",)}
     roots = {r for r in roots if len(r) <= 1}
     if len(roots) != 1:
+        found = ", ".join(sorted("/".join(r) or "." for r in roots))
         raise InputError(f"{zname}: " + ("no OpenSimData folder (not an OpenCap session)" if not roots else
-                                         f"{len(roots)} sessions in one .zip ({', '.join(sorted('/'.join(r) or '.' for r in roots))})"))
+                                         f"{len(roots)} sessions in one .zip ({found})"))
     top = roots.pop()
     root = tmp / _safe(top[0] if top else stem)
     total = 0

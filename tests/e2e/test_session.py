@@ -12,10 +12,10 @@ import time
 import zipfile
 
 import pytest
-
 from conftest import open_page, start_server
-from explorer.trials.session import EXAMPLE_SESSION
 from helpers import body, open_folder, wait_text
+
+from explorer.trials.session import EXAMPLE_SESSION
 
 OPEN_BUDGET_S = 5.0
 
@@ -58,7 +58,8 @@ def _three_trials_zip() -> bytes:
         for p in sorted(EXAMPLE_SESSION.rglob("*")):
             if p.is_file():
                 z.write(p, f"OpenCapData_three/{p.relative_to(EXAMPLE_SESSION).as_posix()}")
-        z.write(EXAMPLE_SESSION / "OpenSimData" / "Kinematics" / "STS1.mot", "OpenCapData_three/OpenSimData/Kinematics/STS2.mot")
+        z.write(EXAMPLE_SESSION / "OpenSimData" / "Kinematics" / "STS1.mot",
+                "OpenCapData_three/OpenSimData/Kinematics/STS2.mot")
     return buf.getvalue()
 
 

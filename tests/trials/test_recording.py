@@ -13,7 +13,6 @@ import pytest
 import explorer
 from explorer.errors import InputError
 from explorer.trials import recording, trial
-
 from tests.support import ROOT, run_cli
 
 TRIALS = trial.TRIALS_DIR
@@ -70,7 +69,8 @@ def test_extra_columns_renamed_translations_and_radians_give_the_rises_with_one_
     out = json.loads(r.stdout)
     assert set(out) == {"file", "frames", "rate_hz", "sit_to_stand", "repetitions", "chair_contact_frames"}
     assert out["frames"] == 1328 and out["rate_hz"] == 100.0 and out["sit_to_stand"] is True
-    got = np.array([[rep[e] for e in ("onset", "seat_off", "momentum_transfer_end", "standing")] for rep in out["repetitions"]])
+    events = ("onset", "seat_off", "momentum_transfer_end", "standing")
+    got = np.array([[rep[e] for e in events] for rep in out["repetitions"]])
     np.testing.assert_array_equal(got, reference[1])
     notes = r.stderr.splitlines()
     assert len(notes) == 1 and notes[0].startswith("note: lab.sto: ignored 3 column(s)")
@@ -158,7 +158,7 @@ def test_a_file_written_for_laiuhlrich2022_is_read_with_its_signs_when_it_proves
     t = trial.read_trial(LAI_MOT, gait)
     np.testing.assert_allclose(t.postures, reference[0].postures[::2], atol=1e-4)
     said = [n for n in t.notes if "sign convention" in n]
-    assert len(said) == 1 and "LaiUhlrich2022" in said[0] and "knee_angle_r_beta" in said[0] and "knee_angle_r reversed" in said[0]
+    assert len(said) == 1 and all(w in said[0] for w in ("LaiUhlrich2022", "knee_angle_r_beta", "knee_angle_r reversed"))
     # Without the proving column: the same values stay one refusal.
     lai = recording.read_table(LAI_MOT)
     keep = [j for j, c in enumerate(lai.columns) if not c.startswith("knee_angle_") or not c.endswith("_beta")]

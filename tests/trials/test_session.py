@@ -14,7 +14,6 @@ import pytest
 import explorer
 from explorer.errors import InputError
 from explorer.trials import session, trial
-
 from tests.support import ROOT, run_cli
 
 EXAMPLE = session.EXAMPLE_SESSION
@@ -149,7 +148,8 @@ def test_size_limits_at_the_boundary(tmp_path, monkeypatch):
     monkeypatch.setitem(session.MAX_BYTES, ".mot", 1000)
     with pytest.raises(InputError, match="no model"):  # extracted: the session then lacks a model
         session.read_session(at)
-    with pytest.raises(InputError, match="over.zip: 'S/OpenSimData/Kinematics/a.mot' is 1001 bytes, over the 1000 bytes limit for a .mot file"):
+    with pytest.raises(InputError, match="over.zip: 'S/OpenSimData/Kinematics/a.mot' is 1001 bytes, over the 1000 "
+                                         "bytes limit for a .mot file"):
         session.read_session(over)
     monkeypatch.setitem(session.MAX_BYTES, ".mot", 64 * 2**20)
     bomb = _zip(tmp_path, [("S/OpenSimData/Kinematics/a.mot", b"\0" * (65 * 2**20))], "bomb.zip")
@@ -157,8 +157,9 @@ def test_size_limits_at_the_boundary(tmp_path, monkeypatch):
     with pytest.raises(InputError, match="bomb.zip: .* is 65.0 MB, over the 64.0 MB limit for a .mot file"):
         session.read_session(bomb)
     monkeypatch.setattr(session, "MAX_TOTAL_BYTES", 1999)
-    two = _zip(tmp_path, [("S/OpenSimData/Kinematics/a.mot", b"x" * 1000), ("S/OpenSimData/Kinematics/b.mot", b"x" * 1000)], "two.zip")
-    with pytest.raises(InputError, match="two.zip: 'S/OpenSimData/Kinematics/b.mot' inflates past the 1999 bytes limit in all"):
+    two = _zip(tmp_path, [(f"S/OpenSimData/Kinematics/{n}.mot", b"x" * 1000) for n in "ab"], "two.zip")
+    with pytest.raises(InputError, match="two.zip: 'S/OpenSimData/Kinematics/b.mot' inflates past the 1999 bytes "
+                                         "limit in all"):
         session.read_session(two)
     monkeypatch.setattr(session, "MAX_TOTAL_BYTES", 2000)
     with pytest.raises(InputError, match="no model"):
@@ -203,7 +204,8 @@ def test_metadata_and_its_faults(tmp_path):
     shutil.rmtree(tmp_path / "sess")
     s = session.read_session(_folder(tmp_path, metadata="mass_kg: 90\nheight_m: tall\n"))
     assert s.height_m is None and len(s.notes) == 2
-    assert "height_m 'tall' is not a positive number" in s.notes[0] and "mass_kg 90, but the model's bodies weigh 72.0 kg" in s.notes[1]
+    assert "height_m 'tall' is not a positive number" in s.notes[0]
+    assert "mass_kg 90, but the model's bodies weigh 72.0 kg" in s.notes[1]
     for text, message in (("a: &x [1]\nb: *x\n", "YAML aliases are not accepted"), ("- 1\n- 2\n", "not a mapping"),
                           ("a: [\n", "not valid YAML")):
         shutil.rmtree(tmp_path / "sess")

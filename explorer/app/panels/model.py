@@ -7,10 +7,9 @@ from pathlib import Path
 
 import explorer
 from explorer import uploads
-from explorer.dynamics.contact import PIVOT_NAMES
-
-from explorer.app.jobs import upload_job
 from explorer.app import sessions
+from explorer.app.jobs import upload_job
+from explorer.dynamics.contact import PIVOT_NAMES
 
 log = logging.getLogger("explorer.app")
 MODELS = {"gait2354 (default)": "gait2354", "gait2392": "gait2392", "LaiUhlrich2022 (OpenCap)": "LaiUhlrich2022"}
@@ -47,7 +46,8 @@ class ModelPanel:
             for h in (self.pivot, self.bilateral, self.welded):
                 h.on_update(lambda _: report.guard("Model options", self._on_options))
         state.subscribe("model", lambda m: self._show_info(m))
-        state.subscribe("session", lambda ses: report.guard("Session", self._add_model, sessions.model_label(ses), ses.model))
+        state.subscribe("session", lambda ses: report.guard("Session", self._add_model, sessions.model_label(ses),
+                                                            ses.model))
 
     def _initial_label(self):
         m, ses = self.state.model, self.state.session
