@@ -12,12 +12,14 @@ from pathlib import Path
 
 import numpy as np
 
-from explorer import uploads
-from explorer.app import gui_images, sessions
-from explorer.app.jobs import upload_job
-from explorer.figures.trial_figures import CURVE_CHOICES, curve_members, figure4, frame_phase, repetitions_note, spread_image
 from explorer.trials import figure4 as fig4
 from explorer.trials import trial as trials
+from explorer import uploads
+
+from explorer.app import gui_images
+from explorer.app import sessions
+from explorer.app.jobs import upload_job
+from explorer.figures.trial_figures import CURVE_CHOICES, curve_members, figure4, frame_phase, repetitions_note, spread_image
 
 # Recordings to overlay: label -> bundled file (the same movement, measured other ways).
 OVERLAYS = {"none": None, "smartphone video (OpenCap mono)": "opencap_sts_video_mono.mot",
