@@ -5,9 +5,8 @@ from __future__ import annotations
 
 import re
 
-from helpers import body, image_of_size, open_folder, wait_change, wait_text
-
 from explorer.trials.trial import TRIALS_DIR
+from helpers import body, image_of_size, open_folder, wait_change, wait_text
 
 SQUAT = TRIALS_DIR / "opencap_squat_mocap.mot"
 

@@ -7,9 +7,10 @@ from pathlib import Path
 
 import explorer
 from explorer import uploads
-from explorer.app import sessions
-from explorer.app.jobs import upload_job
 from explorer.dynamics.contact import PIVOT_NAMES
+
+from explorer.app.jobs import upload_job
+from explorer.app import sessions
 
 log = logging.getLogger("explorer.app")
 MODELS = {"gait2354 (default)": "gait2354", "gait2392": "gait2392", "LaiUhlrich2022 (OpenCap)": "LaiUhlrich2022"}
