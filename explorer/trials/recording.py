@@ -88,7 +88,7 @@ def read_table(path: str | Path) -> Table:
         raise InputError(f"{where}: no column names" + (" after 'endheader'" if end is not None else ""))
     names = rows[0]
     sep = "\t" if "\t" in names else "," if "," in names else None
-    columns = [c.strip() for c in names.split(sep)]
+    columns = [c.strip().strip('"').strip() for c in names.split(sep)]  # a CSV may quote its names
     if sep == ",":
         cells = [ln.split(",") for ln in rows[1:]]
         cells = [c[:-1] if len(c) == len(columns) + 1 and not c[-1].strip() else c for c in cells]
@@ -140,6 +140,21 @@ def in_degrees(table: Table, where: str) -> bool:
     if v not in ("yes", "no"):
         raise InputError(f"{where}: inDegrees={table.header[key]!r} (yes or no)")
     return v == "yes"
+
+
+# Without an inDegrees line, sagittal angles all within this (deg) look like radians read as degrees.
+RADIANS_LOOK_DEG = np.pi + 0.05
+
+
+def _radians_note(table: Table, sm, co: Coordinates, where: str) -> str | None:
+    """A note when a file with no inDegrees line read in degrees keeps every sagittal angle within +-pi
+    (a sit-to-stand in degrees flexes the knee past 60): radians, probably."""
+    if any(k.lower() == "indegrees" for k in table.header) or any(c.startswith("/") for c in table.columns):
+        return None
+    if max(float(np.abs(co.values[c]).max()) for c in sm.mapping.coordinates) > RADIANS_LOOK_DEG:
+        return None
+    return (f"{where}: no inDegrees line and every sagittal angle within +-{RADIANS_LOOK_DEG:.2f}: read as "
+            "degrees; if they are radians, add inDegrees=no to the header")
 
 
 def time_column(table: Table, where: str) -> np.ndarray:
@@ -201,7 +216,7 @@ def model_postures(table: Table, model, where: str) -> tuple[np.ndarray, list[st
         lacks = f"; {model.name} has no coordinate(s) {_listed(co.ignored)}" if co.ignored else ""
         raise InputError(f"{where}: does not match model {model.name}: missing coordinate column(s) "
                          f"{', '.join(missing)}{lacks}")
-    notes = [n for n in (ignored_note(where, model, co),) if n]
+    notes = [n for n in (ignored_note(where, model, co), _radians_note(table, sm, co, where)) if n]
     try:
         return file_postures(model, list(co.values), np.stack(list(co.values.values()), axis=1), where), notes
     except InputError as refusal:

@@ -125,6 +125,19 @@ def test_csv_with_a_header_row(tmp_path, gait, source, reference):
     assert trial.read_trial(trial.SYNTHETIC_TRIAL).marked is not None  # sagittal angles with momentum transfer
 
 
+def test_radians_without_indegrees_get_a_note_and_quoted_csv_names_are_read(tmp_path, gait, source, reference):
+    """A file in radians with no inDegrees line reads as degrees (OpenSim's default) with a note saying how to
+    say otherwise; a CSV whose header row quotes its names reads as without the quotes."""
+    f = write(tmp_path / "rad.mot", source.columns, in_radians(source), header=("Coordinates",))
+    t = trial.read_trial(f, gait)
+    assert len(t.notes) == 1 and "rad.mot: no inDegrees line and every sagittal angle within +-3.19" in t.notes[0]
+    assert "add inDegrees=no" in t.notes[0]
+    degrees = write(tmp_path / "deg.mot", source.columns, source.data, header=("Coordinates",))
+    assert trial.read_trial(degrees, gait).notes == ()
+    quoted = write(tmp_path / "q.csv", [f'"{c}"' for c in source.columns], source.data, header=None, sep=",")
+    np.testing.assert_allclose(trial.read_trial(quoted, gait).postures, reference[0].postures, atol=1e-9)
+
+
 def test_a_missing_sagittal_coordinate_is_refused_in_one_line(tmp_path, gait, source):
     keep = [j for j, c in enumerate(source.columns) if c != "knee_angle_r"]
     f = write(tmp_path / "noknee.sto", [source.columns[j] for j in keep], source.data[:, keep], header=("inDegrees=yes",))
