@@ -10,11 +10,9 @@ converted form); both end in `validation.validate`. `loading.load_model` picks o
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
-from explorer.errors import ModelError
 
 
 
