@@ -187,8 +187,8 @@ def read_session_upload(name: str, data: bytes, *, max_bytes: int = SESSION_MAX_
     name = _checked(name, data, max_bytes, (".zip",))
     digest = hashlib.sha256(data).hexdigest()
     hit = cache.get(digest) if cache is not None else None
-    if hit is not None:
-        return hit.session
+    if hit is not None:  # the same Session (one model, one cache entry), under this upload's name
+        return hit.session if hit.session.source == name else replace(hit.session, source=name)
     s = run_reader(_session_job, name, data, seconds, InputError)
     s = replace(s, source=name, model=replace(s.model, source=f"upload/{digest[:16]}/{s.model_file}"))
     if cache is not None:

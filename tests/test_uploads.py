@@ -189,7 +189,9 @@ def test_session_uploads(tmpdir_watch):
 
     own = (EXAMPLE_SESSION / "OpenSimData" / "Model" / "LaiUhlrich2022_scaled.osim").read_bytes()
     assert s.model.osim_bytes == own and [len(t.time) for t in s.trials] == [1346, 1328]
-    assert read_session_upload("again.zip", data, cache=cache) is s
+    assert read_session_upload("download.zip", data, cache=cache) is s
+    again = read_session_upload("again.zip", data, cache=cache)
+    assert again.source == "again.zip" and again.model is s.model and again.trials is s.trials
     with pytest.raises(explorer.InputError, match="^evil.zip: entry '../../x' points outside the session folder; refused$"):
         read_session_upload("evil.zip", _session_zip([("../../x", b"x")]), cache=None)
     with pytest.raises(explorer.InputError, match="s.osim: not a .zip file"):
