@@ -10,7 +10,7 @@ import time
 from pathlib import Path
 
 from explorer import uploads
-from explorer.app.jobs import upload_job
+from explorer.app.upload_answers import answer_uploads
 
 log = logging.getLogger("explorer.app")
 UPLOAD_LABEL = "Open an OpenCap session (.zip)"
@@ -20,15 +20,14 @@ _STS = re.compile(r"sts|sit", re.IGNORECASE)
 def add_upload(gui, state, report, client):
     """The session upload button, in whichever folder is being built."""
     button = gui.add_upload_button(UPLOAD_LABEL, mime_type=".zip")
-    button.on_upload(lambda e: report.guard("Session upload", upload_job, state, "Session upload", open_upload,
-                                            state, client, e.target.value, report=report))
+    answer_uploads(button, state, client, "Session", lambda f: open_upload(state, f), loaded="Session opened",
+                   refused="Session not opened")
     return button
 
 
-def open_upload(state, client, f):
-    """On the upload workers: the zip read safely, then the tab takes its model and trials."""
-    if state.closed:
-        return
+def open_upload(state, f) -> str:
+    """On the upload workers: the zip read safely, then the tab takes its model and trials; what the
+    answer says of it."""
     began = time.perf_counter()
     s = uploads.read_session_upload(f.name, f.content)
     read = time.perf_counter()
@@ -36,8 +35,7 @@ def open_upload(state, client, f):
     log.info("session %s opened: read in %.2f s, model and trials taken in %.2f s", s.name, read - began,
              time.perf_counter() - read)
     more = f" Note: {s.notes[0]}" + (f" (+{len(s.notes) - 1} more)" if len(s.notes) > 1 else "") if s.notes else ""
-    client.add_notification("Session opened", f"{s.name}: {s.model_file}, {len(s.trials)} trial(s).{more}",
-                            auto_close_seconds=8.0)
+    return f"{s.model_file}, {len(s.trials)} trial(s).{more}"
 
 
 def model_label(s) -> str:

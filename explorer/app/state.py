@@ -46,7 +46,7 @@ PRESETS = {
 DEFAULT = PRESETS["Initial (paper)"]
 DEFAULT_QUANTITY = "Support potential"
 EVENTS = ("view", "posture", "model", "options", "grid", "trial", "frame", "strength", "quantity", "selected",
-          "display", "lesson", "caption", "hidden", "session")
+          "display", "lesson", "caption", "hidden", "session", "draft", "camera")
 
 
 @dataclass(frozen=True)
