@@ -30,7 +30,8 @@ from explorer.osim.loading import load_model
 
 TIME = "time"
 # OpenSim 4 state paths: the coordinate's value; every other path (speeds, muscle states) is not a coordinate.
-_STATE_VALUE = re.compile(r"^/jointset/[^/]+/([^/]+)/value$")
+# (With or without the leading slash: OpenSim 4.0's tools wrote some without it.)
+_STATE_VALUE = re.compile(r"^/?jointset/[^/]+/([^/]+)/value$")
 # A bundled model -> coordinate names that only its family writes, and so prove a file was written for it
 # (LaiUhlrich2022/Rajagopal's walker knee: knee flexion positive; gait2354's is negative).
 FAMILIES = {"LaiUhlrich2022": ("knee_angle_r_beta", "knee_angle_l_beta")}
@@ -125,7 +126,7 @@ def _number(text: str) -> bool:
 def coordinate_name(column: str) -> str | None:
     """The coordinate a column holds: its own name, or the coordinate of an OpenSim 4 `/jointset/J/C/value`
     state path; None for any other state path (`/speed`, `/forceset/...`)."""
-    if not column.startswith("/"):
+    if "/" not in column:
         return column
     m = _STATE_VALUE.match(column)
     return m.group(1) if m else None
@@ -135,7 +136,7 @@ def in_degrees(table: Table, where: str) -> bool:
     """`inDegrees` (yes/no, any case); without it: radians for a file of state paths, else degrees."""
     key = next((k for k in table.header if k.lower() == "indegrees"), None)
     if key is None:
-        return not any(c.startswith("/") for c in table.columns)
+        return not any("/" in c for c in table.columns)
     v = table.header[key].strip().lower()
     if v not in ("yes", "no"):
         raise InputError(f"{where}: inDegrees={table.header[key]!r} (yes or no)")
@@ -149,7 +150,7 @@ RADIANS_LOOK_DEG = np.pi + 0.05
 def _radians_note(table: Table, sm, co: Coordinates, where: str) -> str | None:
     """A note when a file with no inDegrees line read in degrees keeps every sagittal angle within +-pi
     (a sit-to-stand in degrees flexes the knee past 60): radians, probably."""
-    if any(k.lower() == "indegrees" for k in table.header) or any(c.startswith("/") for c in table.columns):
+    if any(k.lower() == "indegrees" for k in table.header) or any("/" in c for c in table.columns):
         return None
     if max(float(np.abs(co.values[c]).max()) for c in sm.mapping.coordinates) > RADIANS_LOOK_DEG:
         return None

@@ -93,6 +93,8 @@ def test_opensim4_state_paths_in_radians_without_indegrees(tmp_path, gait, sourc
     t = trial.read_trial(f, gait)
     np.testing.assert_allclose(t.postures, reference[0].postures, atol=1e-9)
     assert len(t.notes) == 1 and "ignored 11 state column(s) that are not coordinate values" in t.notes[0]
+    bare = write(tmp_path / "bare.sto", [c.lstrip("/") for c in cols], in_radians(source), header=("version=1",))
+    np.testing.assert_allclose(trial.read_trial(bare, gait).postures, reference[0].postures, atol=1e-9)
     with_degrees = write(tmp_path / "deg.sto", cols, source.data, header=("inDegrees=yes",))
     np.testing.assert_allclose(trial.read_trial(with_degrees, gait).postures, reference[0].postures, atol=1e-9)
     assert trial.read_trial(with_degrees, gait).notes == ()
