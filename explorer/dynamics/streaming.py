@@ -70,37 +70,58 @@ class TableWriter:
 # The grid in chunks of box rows; each chunk one task, in the calling process or in a worker.
 
 _worker_model = None
+_worker_generic = None
 
 
-def _init_worker(model_spec) -> None:
-    global _worker_model
+def _init_worker(model_spec, generic_spec=None) -> None:
+    global _worker_model, _worker_generic
     _worker_model = load_model(model_spec)
+    _worker_generic = None if generic_spec is None else load_model(generic_spec)
 
 
-def _grid_task(step: float, start: int, stop: int, options: Options, model=None) -> grid.TableBlock | None:
+def with_generic(block: grid.TableBlock, generic_result) -> grid.TableBlock:
+    """`block` with the generic model's support and progression at the same postures beside each muscle's,
+    the difference (this model - generic) and its share in % of |generic| (NaN where the generic's is ~0)."""
+    idx = [generic_result.muscles.index(m) for m in block.muscles]
+    for q in ("support", "progression"):
+        g = getattr(generic_result, q)[:, idx]
+        d = block.per_muscle[q] - g
+        with np.errstate(divide="ignore", invalid="ignore"):
+            share = np.where(np.abs(g) > 1e-9, 100.0 * d / np.abs(g), np.nan)
+        block.per_muscle.update({f"{q}_generic": np.ascontiguousarray(g), f"{q}_difference": d, f"{q}_share_pct": share})
+    return block
+
+
+def _grid_task(step: float, start: int, stop: int, options: Options, model=None, generic=None) -> grid.TableBlock | None:
     postures = grid.box_postures(step, start, stop)
     if not len(postures):
         return None
-    return grid.table_block(evaluate(model or _worker_model, postures, options=options))
+    block = grid.table_block(evaluate(model or _worker_model, postures, options=options))
+    generic = generic if model is not None else _worker_generic
+    if generic is not None:
+        block = with_generic(block, evaluate(generic, postures, options=options))
+    return block
 
 
 def grid_blocks(model_spec, step: float, chunk: int, options: Options, workers: int = 1,
-                progress=None) -> Iterator[grid.TableBlock]:
+                progress=None, generic_spec=None) -> Iterator[grid.TableBlock]:
     """The long-table blocks of `momentum_transfer_grid(step)`, in order. `workers` > 1 evaluates
     chunks in that many processes, a few chunks ahead of the consumer (bounded memory).
-    `progress(box_rows_done)` is called after each chunk."""
+    `progress(box_rows_done)` is called after each chunk. `generic_spec`: a model (name or path)
+    evaluated at the same postures, its potentials beside (`with_generic`)."""
     total = grid.box_size(step)
     tasks = [(start, min(start + chunk, total)) for start in range(0, total, chunk)]
     if workers <= 1:
         model = load_model(model_spec)
+        generic = None if generic_spec is None else load_model(generic_spec)
         for start, stop in tasks:
-            block = _grid_task(step, start, stop, options, model)
+            block = _grid_task(step, start, stop, options, model, generic)
             if progress:
                 progress(stop - start)
             if block is not None:
                 yield block
         return
-    with cf.ProcessPoolExecutor(workers, initializer=_init_worker, initargs=(model_spec,)) as pool:
+    with cf.ProcessPoolExecutor(workers, initializer=_init_worker, initargs=(model_spec, generic_spec)) as pool:
         pending = []
         todo = iter(tasks)
         for start, stop in todo:  # keep 2 chunks per worker in flight
