@@ -1,0 +1,120 @@
+"""A subject report's content: the subject (mass, height, model and its generic family), each trial's
+rises and phases, Figure 4 for the subject beside the generic model, and the paper's two levers at the
+subject's own seat-off postures. Numbers only; figures.report_pages draws them (PDF, HTML).
+
+Each trial is read with the subject's model (its coordinates and signs), and the generic model is
+evaluated at the very same postures: what differs between the two curves is the scaling alone.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from explorer.analyses import levers as lv
+from explorer.analyses.subject import GenericMatch, generic_model_of, total_mass
+from explorer.dynamics.evaluation import Options, evaluate
+from explorer.osim.model import Model
+from explorer.trials import figure4 as f4
+from explorer.trials import trial as tr
+
+# Figure 4's curves in the report: the paper's Figure 4 muscles and the lever muscles' vasti and soleus.
+REPORT_MUSCLES = f4.DEFAULT_MUSCLES
+
+
+@dataclass(frozen=True)
+class TrialReport:
+    name: str  # the file's stem
+    file: str  # the file's name
+    frames: int
+    rate_hz: float
+    sit_to_stand: bool
+    rises: np.ndarray  # (K, 4) event times (s): onset, seat-off, momentum-transfer end, standing
+    seat_off: np.ndarray  # (K, 5) the posture at each seat-off (deg)
+    figure4: f4.Figure4 | None  # the subject over the rise
+    figure4_generic: f4.Figure4 | None  # the generic model at the same postures
+    levers: lv.LeverEffects | None  # at the seat-off postures, subject
+    levers_generic: lv.LeverEffects | None  # the same postures, generic model
+    notes: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
+class SubjectReport:
+    session: str
+    model_file: str
+    model_name: str
+    mass_kg: float  # the model's total mass
+    metadata_mass_kg: float | None
+    height_m: float | None
+    generic: GenericMatch
+    generic_mass_kg: float | None
+    trials: list[TrialReport]
+    options: Options
+
+
+def trial_report(model: Model, generic: Model | None, trial: tr.Trial, file: str, options: Options,
+                 notes=()) -> TrialReport:
+    res = evaluate(model, trial.postures, options=options, paths=False)
+    reps = tr.repetitions(trial, res)
+    fig, fig_g, lev, lev_g = None, None, None, None
+    seat = trial.postures[reps.events[:, 1]] if reps.count else np.zeros((0, 5))
+    if reps.count:
+        fig = f4.figure4(res, reps, REPORT_MUSCLES, "rise")
+        lev = lv.lever_effects(model, seat, options)
+        if generic is not None:
+            res_g = evaluate(generic, trial.postures, options=options, paths=False)
+            fig_g = f4.figure4(res_g, reps, REPORT_MUSCLES, "rise")  # the subject's rises, the generic's potentials
+            lev_g = lv.lever_effects(generic, seat, options)
+    return TrialReport(trial.name, file, len(trial.time), trial.rate_hz, reps.sit_to_stand, reps.times(), seat,
+                       fig, fig_g, lev, lev_g, tuple(notes))
+
+
+def build_report(model: Model, trials: list[tuple[str, tr.Trial, tuple]], session: str, model_file: str,
+                 height_m: float | None = None, metadata_mass_kg: float | None = None,
+                 options: Options | None = None) -> SubjectReport:
+    """The report of a subject's `model` over `trials` [(file name, Trial read with the model, notes)]."""
+    options = options or Options()
+    match = generic_model_of(model)
+    generic = None if match.same else match.model
+    sections = [trial_report(model, generic, t, file, options, notes) for file, t, notes in trials]
+    return SubjectReport(session, model_file, model.name, total_mass(model), metadata_mass_kg, height_m, match,
+                         None if match.model is None else total_mass(match.model), sections, options)
+
+
+def session_report(path: str | Path, options: Options | None = None) -> SubjectReport:
+    """The report of an OpenCap session folder or zip (trials.session.read_session)."""
+    from explorer.trials.session import read_session
+
+    s = read_session(path)
+    trials = [(Path(st.file).name, st.trial, tuple(getattr(st, "notes", ()))) for st in s.trials]
+    return build_report(s.model, trials, s.name, s.model_file, s.height_m, getattr(s, "metadata_mass_kg", None),
+                        options)
+
+
+def lever_rows(t: TrialReport) -> list[dict]:
+    """Per lever muscle: support at seat-off and each lever's change, mean over the rises (subject, and
+    the generic's where there is one), m s^-2 N^-1, and the mean change in % of |mean support|."""
+    rows = []
+    if t.levers is None:
+        return rows
+    d_f, _ = t.levers.change("feet")
+    d_t, _ = t.levers.change("tilt")
+    for c, label in enumerate(t.levers.labels):
+        base = float(t.levers.base[:, c].mean())
+        row = {"muscle": label, "support": base,
+               "feet_change": float(d_f[:, c].mean()), "feet_pct": _pct(d_f[:, c].mean(), base),
+               "tilt_change": float(d_t[:, c].mean()), "tilt_pct": _pct(d_t[:, c].mean(), base)}
+        if t.levers_generic is not None:
+            g = t.levers_generic
+            row.update(generic_support=float(g.base[:, c].mean()),
+                       generic_feet_change=float(g.change("feet")[0][:, c].mean()),
+                       generic_tilt_change=float(g.change("tilt")[0][:, c].mean()))
+        rows.append(row)
+    return rows
+
+
+def _pct(change: float, base: float) -> float | None:
+    """The mean change in % of the mean support's magnitude (None where that is ~0)."""
+    return float(100.0 * change / abs(base)) if abs(base) > 1e-9 else None
