@@ -9,11 +9,28 @@ import explorer
 from explorer import uploads
 from explorer.dynamics.contact import PIVOT_NAMES
 
-from explorer.app.jobs import upload_job
+from explorer.analyses.subject import compare_to_generic, generic_model_of
+from explorer.app.jobs import Latest, upload_job
 
 log = logging.getLogger("explorer.app")
 MODELS = {"gait2354 (default)": "gait2354", "gait2392": "gait2392", "LaiUhlrich2022 (OpenCap)": "LaiUhlrich2022"}
 PIVOT_LABELS = {k: f"{k} ({v})" for k, v in PIVOT_NAMES.items()}
+GENERIC_LABEL = "Show the generic model beside it"
+
+
+def generic_table(cmp) -> str:
+    """Markdown: each muscle's support for the subject and the generic model at this posture, the
+    difference and its share, largest difference first."""
+    d, share = cmp.support_difference[0], cmp.support_share[0]
+    lines = [f"Support at this posture, **{cmp.subject}** ({cmp.subject_mass:.1f} kg) beside the generic "
+             f"**{cmp.generic}** ({cmp.generic_mass:.1f} kg):", "",
+             "| muscle | subject | generic | difference | share |", "|---|---:|---:|---:|---:|"]
+    for j in sorted(range(len(cmp.muscles)), key=lambda j: -abs(d[j])):
+        pct = "\u2013" if share[j] != share[j] else f"{share[j]:+.1f} %"
+        lines.append(f"| {cmp.muscles[j].removesuffix('_r')} | {cmp.subject_support[0, j] * 1e3:+.4f} | "
+                     f"{cmp.generic_support[0, j] * 1e3:+.4f} | {d[j] * 1e3:+.4f} | {pct} |")
+    lines.append("\nUnits: 10\u207b\u00b3 m s\u207b\u00b2 N\u207b\u00b9; share = difference / |generic|.")
+    return "\n".join(lines)
 
 
 def model_info(model, missing=()) -> str:
@@ -38,12 +55,19 @@ class ModelPanel:
             self.sum_groups = gui.add_checkbox("Sum muscle groups", False)
             self.sum_groups.on_update(lambda _: report.guard("Groups", state.set_display, self.sum_groups.value))
             self.info = gui.add_markdown(model_info(state.model))
+            self.generic = gui.add_checkbox(GENERIC_LABEL, False,
+                                            hint="The generic model of this model's family at the same posture")
+            self.generic_md = gui.add_markdown("")
             self.pivot = gui.add_dropdown("Pivot", tuple(PIVOT_LABELS.values()), initial_value=PIVOT_LABELS["B"])
             self.bilateral = gui.add_checkbox("Bilateral (both legs)", False)
             self.welded = gui.add_checkbox("Welded foot", False)
             for h in (self.pivot, self.bilateral, self.welded):
                 h.on_update(lambda _: report.guard("Model options", self._on_options))
         state.subscribe("model", lambda m: self._show_info(m))
+        self._matches = {}  # id(model) -> (model, GenericMatch)
+        self._generic_job = Latest(self._show_generic, 0.15, report, "Generic model", alive=lambda: not state.closed)
+        self.generic.on_update(lambda _: self._generic_job.request())
+        state.subscribe("view", lambda *_: self.generic.value and self._generic_job.request())
 
     def _initial_label(self):
         m = self.state.model
@@ -65,7 +89,7 @@ class ModelPanel:
             self.state.set_model(model)
 
     def _on_upload(self, f):
-        """Read by explorer.uploads (size and time limits, a child process, no file left behind; one Model per
+        """Read by explorer.app.uploads (size and time limits, a child process, no file left behind; one Model per
         content), on the upload workers (see jobs.upload_job), never on the event loop."""
         if self.state.closed:
             return
@@ -98,3 +122,29 @@ class ModelPanel:
 
         meshes = meshes_for(self.state.cache, self.state.view.result.bodies)
         self.info.content = model_info(model, [b for b, m in meshes.items() if m is None])
+
+    def _match(self, model):
+        hit = self._matches.get(id(model))
+        if hit is None or hit[0] is not model:
+            hit = (model, generic_model_of(model))
+            self._matches = {id(model): hit}  # only the current model's
+        return hit[1]
+
+    def _show_generic(self):
+        """The generic model's potentials beside this model's, at the view's posture (analyses.subject)."""
+        if not self.generic.value:
+            self.generic_md.content = ""
+            return
+        view = self.state.view
+        if view.hidden:
+            self.generic_md.content = "*Hidden until the reveal.*"
+            return
+        match = self._match(view.model)
+        if match.model is None:
+            self.generic_md.content = f"No generic model to show: {match.reason}."
+        elif match.same:
+            self.generic_md.content = f"This is the generic model {match.family} itself: nothing to compare."
+        else:
+            res = view.result
+            cmp = compare_to_generic(view.model, match.model, res.postures, res.options, subject_result=res)
+            self.generic_md.content = generic_table(cmp)

@@ -1,0 +1,41 @@
+"""End to end: a subject's model uploaded, the generic model of its family shown beside it."""
+
+from __future__ import annotations
+
+import re
+
+from explorer.osim.loading import bundled_osim
+from helpers import open_folder, wait_text
+
+K = 0.9
+
+
+def lighter_osim(tmp_path):
+    """gait2354's .osim with every mass and inertia times K: a lighter subject of the same family."""
+    text = bundled_osim("gait2354").read_text()
+    scale = lambda m: f"{m.group(1)}{' '.join(repr(float(v) * K) for v in m.group(2).split())}{m.group(3)}"  # noqa: E731
+    text = re.sub(r"(<mass>)([^<]+)(</mass>)", scale, text)
+    text = re.sub(r"(<inertia>)([^<]+)(</inertia>)", scale, text)
+    path = tmp_path / "lighter.osim"
+    path.write_text(text)
+    return path
+
+
+def show_generic(page):
+    page.get_by_text("Show the generic model beside it", exact=True) \
+        .locator("xpath=ancestor::*[.//input[@type='checkbox']][1]").locator("input[type=checkbox]").first.check()
+
+
+def test_generic_model_beside_an_uploaded_subject(page, tmp_path):
+    open_folder(page, "Model & groups")
+    show_generic(page)
+    wait_text(page, "This is the generic model gait2354 itself")  # the bundled default is its own generic
+    with page.expect_file_chooser() as fc:
+        page.get_by_role("button", name="Upload .osim").first.click()
+    fc.value.set_files(str(lighter_osim(tmp_path)))
+    wait_text(page, "Model lighter (", timeout=30000)
+    wait_text(page, "beside the generic", timeout=20000)
+    text = page.evaluate("() => document.body.innerText")
+    # every moving muscle: 1/K - 1 of the generic's support, with the support's sign
+    shares = re.findall(r"([+-]\d+\.\d) %", text[text.index("beside the generic"):])
+    assert shares and {abs(float(s)) for s in shares} == {round(100 * (1 / K - 1), 1)}
