@@ -18,11 +18,16 @@ import numpy as np
 
 from explorer.dynamics.evaluation import Options, Result, evaluate
 from explorer.errors import InputError
-from explorer.osim.loading import BUNDLED, load_model
+from explorer.osim.loading import ASSETS, load_model
 from explorer.osim.model import Model
 
-# The bundled generic models a subject's model can be scaled from, in the order they are tried.
-GENERIC_MODELS = tuple(BUNDLED)
+# The generic models a subject's model can be scaled from, in the order they are tried: family name ->
+# what load_model takes (the bundled names, and generic .osim files shipped in assets/osim).
+GENERIC_MODELS = {
+    "gait2354": "gait2354", "gait2392": "gait2392", "LaiUhlrich2022": "LaiUhlrich2022",
+    "LaiArnoldModified2017": str(ASSETS / "osim" / "LaiArnoldModified2017_poly_withArms_weldHand.osim"),
+    "Rajagopal2016": str(ASSETS / "osim" / "Rajagopal2016.osim"),
+}
 # Share of the generic potential (in %) left undefined where |generic| is below this (m s^-2 N^-1).
 SHARE_FLOOR = 1e-9
 
@@ -35,6 +40,7 @@ class Fingerprint:
     joints: frozenset  # (name, parent, child, coordinates)
     coordinates: frozenset
     forces: tuple  # ((muscle, F_max), ...) sorted by name
+    ranges: tuple  # ((coordinate, (lo, hi)), ...) sorted by name: scaling keeps them too
 
     @property
     def muscles(self) -> frozenset:
@@ -43,21 +49,27 @@ class Fingerprint:
 
 def fingerprint(model: Model) -> Fingerprint:
     return Fingerprint(frozenset(model.bodies), frozenset((j.name, j.parent, j.child, j.coordinates) for j in model.joints),
-                       frozenset(model.coordinates), tuple(sorted((m.name, m.max_isometric_force) for m in model.muscles)))
+                       frozenset(model.coordinates), tuple(sorted((m.name, m.max_isometric_force) for m in model.muscles)),
+                       tuple(sorted((c.name, tuple(c.range)) for c in model.coordinates.values())))
 
 
 @lru_cache(maxsize=None)
 def _generic(name: str) -> tuple[Model, Fingerprint]:
-    model = load_model(name)
+    model = load_model(GENERIC_MODELS[name])
     return model, fingerprint(model)
 
 
 @dataclass(frozen=True)
 class GenericMatch:
     model: Model | None  # the generic model of the family; None when the family is unknown
-    family: str | None  # its bundled name (GENERIC_MODELS)
+    family: str | None  # its family's name (a GENERIC_MODELS key)
     reason: str  # one line: why this family, or why none
     same: bool = False  # the model is the generic itself (every difference is zero)
+
+    @property
+    def spec(self) -> str | None:
+        """What load_model takes to load the generic model (a worker process loads it again)."""
+        return GENERIC_MODELS.get(self.family)
 
 
 def _differences(fp: Fingerprint, other: Fingerprint) -> list[str]:
@@ -88,29 +100,42 @@ def _same_numbers(a: Model, b: Model) -> bool:
                and np.array_equal(j.child_offset, joints[j.name].child_offset) for j in a.joints)
 
 
+def _found(model: Model, fp: Fingerprint, name: str, generic: Model, gfp: Fingerprint) -> GenericMatch:
+    if fp.ranges == gfp.ranges and _same_numbers(model, generic):
+        return GenericMatch(generic, name, f"{model.name} is the generic {name} itself", same=True)
+    forces = dict(gfp.forces)
+    changed = [m for m, f in fp.forces if f != forces[m]]
+    ranges = dict(gfp.ranges)
+    moved = [c for c, r in fp.ranges if r != ranges[c]]
+    note = "".join((f"; {len(changed)} muscles' maximum isometric force differs from the generic's (potentials are per "
+                    "newton: no effect)" if changed else "",
+                    f"; {len(moved)} coordinate ranges differ ({', '.join(moved[:3])}{', ...' if len(moved) > 3 else ''})"
+                    if moved else ""))
+    return GenericMatch(generic, name, f"{model.name} has {name}'s bodies, joints, coordinates and "
+                        f"{len(fp.muscles)} muscles: scaled from {name}{note}")
+
+
 def generic_model_of(model: Model) -> GenericMatch:
-    """The bundled generic model `model` belongs to (was scaled from): the one with the same bodies,
-    joint tree, coordinates and muscles. None, with the nearest family and what differs, if no bundled
-    model has them."""
+    """The generic model `model` belongs to (was scaled from, GENERIC_MODELS): the one with the same bodies,
+    joint tree, coordinates and muscles, and among those the one with its coordinate ranges. None, with the
+    nearest family and what differs, if no generic model has them."""
     fp = fingerprint(model)
-    best = None
+    best, named = None, None
     for name in GENERIC_MODELS:
         generic, gfp = _generic(name)
         diffs = _differences(fp, gfp)
         if not diffs:
-            if _same_numbers(model, generic):
-                return GenericMatch(generic, name, f"{model.name} is the generic {name} itself", same=True)
-            forces = dict(gfp.forces)
-            changed = [m for m, f in fp.forces if f != forces[m]]
-            note = (f"; {len(changed)} muscles' maximum isometric force differs from the generic's (potentials are per "
-                    "newton: no effect)" if changed else "")
-            return GenericMatch(generic, name, f"{model.name} has {name}'s bodies, joints, coordinates and "
-                                f"{len(fp.muscles)} muscles: scaled from {name}{note}")
+            if fp.ranges == gfp.ranges:
+                return _found(model, fp, name, generic, gfp)
+            named = named or (name, generic, gfp)  # the names agree, the ranges not: a later family may have both
+            continue
         score = len(fp.bodies & gfp.bodies) + len(fp.coordinates & gfp.coordinates) + len(fp.muscles & gfp.muscles)
         if best is None or score > best[0]:
             best = (score, name, diffs)
+    if named is not None:
+        return _found(model, fp, *named)
     _, name, diffs = best
-    return GenericMatch(None, None, f"{model.name}: no bundled generic model has its bodies, coordinates and muscles "
+    return GenericMatch(None, None, f"{model.name}: no generic model of the explorer has its bodies, coordinates and muscles "
                         f"(nearest {name}; {'; '.join(diffs)})")
 
 

@@ -297,7 +297,7 @@ def cmd_grid(args) -> None:
 
     writer = streaming.TableWriter(args.out)  # checks the name, the folder and pyarrow first
     model = load_model(args.model)  # and the model, before any worker starts
-    generic = gen.generic_for(model).family if args.generic else None
+    generic = gen.generic_for(model).spec if args.generic else None
     options = Options(args.pivot, args.bilateral, args.welded_foot)
     begin = time.perf_counter()
     with tqdm(total=grid.box_size(args.step), unit=" postures", unit_scale=True, disable=None, file=sys.stderr,

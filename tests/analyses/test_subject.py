@@ -50,7 +50,7 @@ def test_an_unknown_family_is_none_with_what_differs(gait2354):
     match = generic_model_of(sub)
     assert match.model is None and match.family is None
     assert "nearest gait2354" in match.reason and f"1 missing ({gait2354.muscles[0].name})" in match.reason
-    with pytest.raises(InputError, match="no bundled generic model"):
+    with pytest.raises(InputError, match="no generic model of the explorer"):
         compare_to_generic(sub, None, [[0, 90, -90, 0]])
 
 
@@ -90,3 +90,43 @@ def test_the_comparison_is_both_evaluations_side_by_side(gait2354):
     assert row.theta2 == pytest.approx(p[2, 2])
     js = cmp.row(2)["vas_int_r"]
     assert js["support_generic"] == rg.support[2, j] and js["support_share_pct"] == pytest.approx(cmp.support_share[2, j])
+
+
+def osim(stem):
+    from explorer.osim.loading import ASSETS
+
+    return explorer.load_model(ASSETS / "osim" / f"{stem}.osim")
+
+
+@pytest.mark.parametrize("stem, family, same", [
+    ("subject01_simbody", "gait2354", False),  # the gait2354 tutorial's subject, scaled by OpenSim's Scale tool
+    ("LaiUhlrich2022_scaled", "LaiUhlrich2022", False),  # the example OpenCap session's model
+    ("Rajagopal2016", "Rajagopal2016", True),
+    ("LaiArnoldModified2017_poly_withArms_weldHand", "LaiArnoldModified2017", True),  # LaiUhlrich2022's names, its own ranges
+])
+def test_the_shipped_models_families(stem, family, same):
+    match = generic_model_of(osim(stem))
+    assert (match.family, match.same) == (family, same), match.reason
+    assert explorer.load_model(match.spec).name == match.model.name
+
+
+def test_names_of_one_family_and_ranges_of_none_is_the_first_with_a_note(lai):
+    pelvis = lai.coordinates["pelvis_tilt"]
+    sub = replace(scaled_masses(lai, 0.95), coordinates={**lai.coordinates, "pelvis_tilt": replace(pelvis, range=(-1.0, 1.0))})
+    match = generic_model_of(sub)
+    assert match.family == "LaiUhlrich2022" and "1 coordinate ranges differ (pelvis_tilt)" in match.reason
+
+
+def test_opensims_uniform_scaling_changes_every_potential_by_the_mass_alone():
+    """LaiUhlrich2022 scaled by OpenSim 4.6's Model.scale (x1.14, to 72 kg): R and J grow by s, M by k s^2, so
+    J M^-1 R changes by 1/k whatever s is. Every muscle within 1e-9 but the two-cylinder gastrocnemii (1.4e-4)."""
+    sub = osim("LaiUhlrich2022_scaled")
+    cmp = compare_to_generic(sub, None, random_postures(60, seed=7))
+    k = cmp.subject_mass / cmp.generic_mass
+    assert k == pytest.approx(72.0 / 75.337, abs=1e-4)
+    keep = np.abs(cmp.generic_support) > 1e-5
+    ratio = np.where(keep, cmp.subject_support / np.where(keep, cmp.generic_support, 1.0), 1 / k) * k
+    worst = np.abs(ratio - 1).max(axis=0)
+    gas = [cmp.muscles.index(m) for m in ("gasmed_r", "gaslat_r")]
+    assert np.delete(worst, gas).max() < 1e-9
+    assert worst[gas].max() < 5e-4

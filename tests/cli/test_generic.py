@@ -64,7 +64,7 @@ def test_evaluate_generic_table_and_an_unknown_family(lighter, tmp_path):
     r = run("evaluate", "--theta1", "0", "--theta2", "90", "--theta3", "-90", "--pelvis-tilt", "0", "--model", str(odd),
             "--generic")
     assert r.returncode == 2 and r.stderr.count("\n") == 1
-    assert "--generic: " in r.stderr and "no bundled generic model" in r.stderr and "soleus_x" in r.stderr
+    assert "--generic: " in r.stderr and "no generic model of the explorer" in r.stderr and "soleus_x" in r.stderr
 
 
 def test_trial_generic_table_and_figure4(lighter, tmp_path):
