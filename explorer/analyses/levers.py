@@ -28,6 +28,13 @@ from explorer.osim.model import Model
 # shared equally among them, as in Figure 4).
 LEVER_MUSCLES = ("gluteus maximus", "bifemlh_r", "vasti", "gastrocnemius", "rect_fem_r")
 LEVER_LABELS = ("gluteus maximus", "biceps femoris LH", "vasti", "gastrocnemius", "rectus femoris")
+# What the paper's Table 2 predicts each lever does to the support of those muscles: "more", "less" or
+# "neutral" (Table 2's Posterior/Anterior/Neutral read for the feet moved posteriorly and the pelvis tilted
+# anteriorly). The vasti's foot cell says Posterior; the paper's Results text says anterior (docs/replication.md).
+PAPER_TABLE2 = {  # label: (feet posterior, pelvis anterior)
+    "gluteus maximus": ("more", "less"), "biceps femoris LH": ("more", "less"), "vasti": ("more", "neutral"),
+    "gastrocnemius": ("more", "neutral"), "rectus femoris": ("less", "more"),
+}
 FEET_DISTANCE_M = 0.05
 TILT_DEG = 5.0
 _STEP_DEG = 1e-3  # finite-difference step of the Newton iteration

@@ -94,6 +94,8 @@ def cmd_report(args) -> None:
     if not out.parent.is_dir():
         raise InputError(f"--out {out}: its folder {str(out.parent)!r} does not exist")
     rep = session_report(args.session, Options(args.pivot, args.bilateral, args.welded_foot))
+    for note in rep.notes:
+        print(f"note: {note}", file=sys.stderr)
     for t in rep.trials:
         for note in t.notes:
             print(f"note: {t.file}: {note}", file=sys.stderr)

@@ -39,6 +39,7 @@ def subject_lines(rep: SubjectReport) -> list[tuple[str, str]]:
     o = rep.options
     rows.append(("Options", f"pivot {o.pivot}, {'bilateral' if o.bilateral else 'one leg'}, "
                  f"{'welded foot' if o.welded_foot else 'foot free'}"))
+    rows += [("Note", n) for n in rep.notes]
     return rows
 
 
@@ -52,14 +53,14 @@ def rise_rows(t: TrialReport) -> list[list[str]]:
 
 
 def lever_table(t: TrialReport, generic: bool) -> tuple[list[str], list[list[str]]]:
-    head = ["muscle", "support at seat-off", "feet 5 cm posterior", "pelvis 5\u00b0 anterior"]
+    head = ["muscle", "support", "feet 5 cm posterior", "Table 2", "pelvis 5\u00b0 anterior", "Table 2"]
     if generic:
         head += ["generic", "generic: feet", "generic: pelvis"]
     rows = []
     for r in lever_rows(t):
         row = [r["muscle"], f"{r['support'] * SCALE:+.3f}",
-               f"{r['feet_change'] * SCALE:+.3f} ({_f(r['feet_pct'], '{:+.0f} %')})",
-               f"{r['tilt_change'] * SCALE:+.3f} ({_f(r['tilt_pct'], '{:+.0f} %')})"]
+               f"{r['feet_change'] * SCALE:+.3f} ({_f(r['feet_pct'], '{:+.0f} %')})", r["paper_feet"] or "",
+               f"{r['tilt_change'] * SCALE:+.3f} ({_f(r['tilt_pct'], '{:+.0f} %')})", r["paper_tilt"] or ""]
         if generic and "generic_support" in r:
             row += [f"{r['generic_support'] * SCALE:+.3f}", f"{r['generic_feet_change'] * SCALE:+.3f}",
                     f"{r['generic_tilt_change'] * SCALE:+.3f}"]
@@ -190,9 +191,10 @@ def _trial_page(rep: SubjectReport, t: TrialReport):
     n = len(t.rises)
     y = _text(fig, y, f"The paper's two levers at this subject's seat-off postures (mean of {n} rises)", 11,
               weight="bold")
-    y = _text(fig, y, f"Support and its change, {UNIT}; in brackets % of |support|.", 8.5) - 0.005
+    y = _text(fig, y, f"Support and its change, {UNIT}; in brackets % of |support|. Table 2: the paper's prediction "
+              "(support more, less or neutral).", 8.5) - 0.005
     head, rows = lever_table(t, t.levers_generic is not None)
-    widths = [0.19, 0.13, 0.17, 0.17] + ([0.1, 0.12, 0.12] if len(head) > 4 else [])
+    widths = [0.17, 0.08, 0.15, 0.07, 0.15, 0.07] + ([0.08, 0.11, 0.12] if len(head) > 6 else [])
     _table(fig, y, head, rows, left=0.04, width=0.92, widths=widths, size=8)
     return fig
 

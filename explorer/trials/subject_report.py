@@ -52,6 +52,7 @@ class SubjectReport:
     generic_mass_kg: float | None
     trials: list[TrialReport]
     options: Options
+    notes: tuple[str, ...] = ()  # the session's: trials left out, columns ignored, ...
 
 
 def trial_report(model: Model, generic: Model | None, trial: tr.Trial, file: str, options: Options,
@@ -73,14 +74,14 @@ def trial_report(model: Model, generic: Model | None, trial: tr.Trial, file: str
 
 def build_report(model: Model, trials: list[tuple[str, tr.Trial, tuple]], session: str, model_file: str,
                  height_m: float | None = None, metadata_mass_kg: float | None = None,
-                 options: Options | None = None) -> SubjectReport:
+                 options: Options | None = None, notes=()) -> SubjectReport:
     """The report of a subject's `model` over `trials` [(file name, Trial read with the model, notes)]."""
     options = options or Options()
     match = generic_model_of(model)
     generic = None if match.same else match.model
     sections = [trial_report(model, generic, t, file, options, notes) for file, t, notes in trials]
     return SubjectReport(session, model_file, model.name, total_mass(model), metadata_mass_kg, height_m, match,
-                         None if match.model is None else total_mass(match.model), sections, options)
+                         None if match.model is None else total_mass(match.model), sections, options, tuple(notes))
 
 
 def session_report(path: str | Path, options: Options | None = None) -> SubjectReport:
@@ -88,9 +89,11 @@ def session_report(path: str | Path, options: Options | None = None) -> SubjectR
     from explorer.trials.session import read_session
 
     s = read_session(path)
-    trials = [(Path(st.file).name, st.trial, tuple(getattr(st, "notes", ()))) for st in s.trials]
-    return build_report(s.model, trials, s.name, s.model_file, s.height_m, getattr(s, "metadata_mass_kg", None),
-                        options)
+    trials = [(Path(f).name, t, tuple(getattr(t, "notes", ()))) for f, t in zip(s.trial_files, s.trials)]
+    mass = s.metadata.get("mass_kg") if isinstance(s.metadata, dict) else None
+    return build_report(s.model, trials, s.name, s.model_file, s.height_m,
+                        float(mass) if isinstance(mass, (int, float)) and not isinstance(mass, bool) else None,
+                        options, s.notes)
 
 
 def lever_rows(t: TrialReport) -> list[dict]:
@@ -105,7 +108,9 @@ def lever_rows(t: TrialReport) -> list[dict]:
         base = float(t.levers.base[:, c].mean())
         row = {"muscle": label, "support": base,
                "feet_change": float(d_f[:, c].mean()), "feet_pct": _pct(d_f[:, c].mean(), base),
-               "tilt_change": float(d_t[:, c].mean()), "tilt_pct": _pct(d_t[:, c].mean(), base)}
+               "tilt_change": float(d_t[:, c].mean()), "tilt_pct": _pct(d_t[:, c].mean(), base),
+               "paper_feet": lv.PAPER_TABLE2.get(label, (None, None))[0],
+               "paper_tilt": lv.PAPER_TABLE2.get(label, (None, None))[1]}
         if t.levers_generic is not None:
             g = t.levers_generic
             row.update(generic_support=float(g.base[:, c].mean()),
