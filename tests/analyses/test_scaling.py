@@ -1,5 +1,8 @@
 """Scaling one thing at a time: the models between a generic model and a subject's, and docs/scaling.md kept current."""
 
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 
@@ -9,7 +12,7 @@ from explorer.analyses.subject import compare_to_generic
 from explorer.errors import InputError
 from explorer.osim.loading import ASSETS
 
-from ..conftest import random_postures
+from ..conftest import ROOT, random_postures
 
 
 @pytest.fixture(scope="module")
@@ -52,3 +55,10 @@ def test_body_factors(pair):
     f = body_factors(sub, gen, ["femur_r"])
     assert f["femur_r"][0] == pytest.approx(sub.bodies["femur_r"].mass / gen.bodies["femur_r"].mass)
 
+
+
+def test_scaling_doc_is_current(tmp_path):
+    out = tmp_path / "scaling.md"
+    subprocess.run([sys.executable, str(ROOT / "scripts" / "scaling_report.py"), "--out", str(out)],
+                   check=True, cwd=ROOT, capture_output=True, timeout=600)
+    assert out.read_text() == (ROOT / "docs" / "scaling.md").read_text()
