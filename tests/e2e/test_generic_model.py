@@ -39,3 +39,22 @@ def test_generic_model_beside_an_uploaded_subject(page, tmp_path):
     # every moving muscle: 1/K - 1 of the generic's support, with the support's sign
     shares = re.findall(r"([+-]\d+\.\d) %", text[text.index("beside the generic"):])
     assert shares and {abs(float(s)) for s in shares} == {round(100 * (1 / K - 1), 1)}
+
+
+def test_launched_on_a_subject_model(browser_context, tmp_path):
+    """`launch.py --model subject.osim`: the model is listed (viser refused the dropdown before) and its generic shown."""
+    from conftest import open_page, start_server
+
+    proc, url, _ = start_server(tmp_path, "--model", str(lighter_osim(tmp_path)))
+    try:
+        page = open_page(browser_context, url)
+        open_folder(page, "Model & groups")
+        wait_text(page, "Model lighter (")  # the panel was built: its dropdown took the --model file
+        show_generic(page)
+        wait_text(page, "beside the generic", timeout=20000)
+        text = page.evaluate("() => document.body.innerText")
+        assert f"+{100 * (1 / K - 1):.1f} %" in text[text.index("beside the generic"):]
+        page.close()
+    finally:
+        proc.terminate()
+        proc.wait(10)

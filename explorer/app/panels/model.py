@@ -47,7 +47,9 @@ class ModelPanel:
         self.models = {}  # label -> Model (uploaded, or given with --model)
         self._silent = False
         with gui.add_folder("Model & groups", expand_by_default=False):
-            self.pick = gui.add_dropdown("Model", tuple(MODELS), initial_value=self._initial_label())
+            first = self._initial_label()  # a --model file is an option of its own (it was refused by viser)
+            self.pick = gui.add_dropdown("Model", tuple(MODELS) + ((first,) if first not in MODELS else ()),
+                                         initial_value=first)
             self.pick.on_update(lambda _: self._silent or report.guard("Model", self._on_pick))
             self.upload = gui.add_upload_button("Upload .osim", mime_type=".osim")
             self.upload.on_upload(lambda e: report.guard("Model upload", upload_job, state, "Model upload",
