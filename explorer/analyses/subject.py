@@ -232,6 +232,15 @@ def compare_results(subject: Model, generic: Model, res_s: Result, res_g: Result
                              res_g.progression[:, i_g], total_mass(subject), total_mass(generic))
 
 
+def generic_result(model: Model, postures, options: Options | None = None) -> tuple[GenericMatch, Result | None]:
+    """The family's generic model evaluated at `postures` (no paths), beside a subject's result at the same
+    postures (a trial's Figure 4); None when there is no generic model or `model` is it."""
+    match = generic_model_of(model)
+    if match.model is None or match.same:
+        return match, None
+    return match, evaluate(match.model, postures, options=options, paths=False)
+
+
 def compare_to_generic(subject: Model, generic: Model | None, postures, options: Options | None = None,
                        subject_result: Result | None = None) -> GenericComparison:
     """Each muscle's support and progression for `subject` and for `generic` (default: its family's,

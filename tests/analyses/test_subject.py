@@ -130,3 +130,13 @@ def test_opensims_uniform_scaling_changes_every_potential_by_the_mass_alone():
     gas = [cmp.muscles.index(m) for m in ("gasmed_r", "gaslat_r")]
     assert np.delete(worst, gas).max() < 1e-9
     assert worst[gas].max() < 5e-4
+
+
+def test_generic_result_at_a_trials_postures(gait2354):
+    from explorer.analyses.subject import generic_result
+
+    p = random_postures(9, seed=8)
+    match, res = generic_result(scaled_masses(gait2354, 1.3), p, explorer.Options("T"))
+    np.testing.assert_array_equal(res.support, explorer.evaluate(gait2354, p, options=explorer.Options("T")).support)
+    assert generic_result(gait2354, p)[1] is None  # the generic itself: nothing to overlay
+    assert generic_result(replace(gait2354, muscles=gait2354.muscles[1:]), p)[1] is None

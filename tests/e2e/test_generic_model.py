@@ -54,6 +54,12 @@ def test_launched_on_a_subject_model(browser_context, tmp_path):
         wait_text(page, "beside the generic", timeout=20000)
         text = page.evaluate("() => document.body.innerText")
         assert f"+{100 * (1 / K - 1):.1f} %" in text[text.index("beside the generic"):]
+        # Figure 4 of the trial with the generic model dashed at the same postures and rises
+        open_folder(page, "Trial")
+        wait_text(page, "repetitions of opencap_sts_mocap", timeout=30000)
+        page.locator("input[role=combobox][value='none']").click()
+        page.get_by_role("option", name="the generic model of this model's family", exact=True).click()
+        wait_text(page, "Dashed: the generic model gait2354 at the same postures and rises", timeout=30000)
         page.close()
     finally:
         proc.terminate()
