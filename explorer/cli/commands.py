@@ -1,5 +1,5 @@
-"""Command line: `python -m explorer evaluate | grid | trial | compare-trials | compare | search | check3d | explain | bench
-| session`.
+"""Command line: `python -m explorer serve | evaluate | grid | trial | compare-trials | compare | search | check3d | explain
+| bench | session | report`.
 
 Bad input (a missing or malformed file, an unknown model, a NaN or non-numeric angle) ends with a
 one-line error on stderr and exit status 2, never a traceback.
@@ -174,6 +174,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     session.add_parser(sub)
     gen.add_report_parser(sub)
+    sub.add_parser("serve", add_help=False, help="the explorer in the browser (explorer serve --help for its options)")
 
     be = sub.add_parser("bench", help="time one posture, the whole grid, and OpenSim doing the same")
     be.add_argument("--repeats", type=_positive(int, "repetitions"), default=200,
@@ -503,6 +504,11 @@ COMMANDS = {"report": gen.cmd_report, "evaluate": cmd_evaluate, "grid": cmd_grid
 
 
 def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if argv[:1] == ["serve"]:  # the GUI: its own parser (launch.py's), its own exit statuses
+        from explorer.cli.serve import main as serve
+
+        return serve(argv[1:])
     try:
         args = build_parser().parse_args(argv)
         COMMANDS[args.command](args)
