@@ -1,7 +1,7 @@
 """`explorer serve` (and `python -m explorer serve`, and `python launch.py`): the explorer in the browser.
 
     explorer serve [--host 127.0.0.1] [--port 8080] [--model PATH|NAME] [--exports DIR] [--trial PATH [--grf PATH]]
-                   [--lesson FILE] [--presenter] [--presenter-code CODE]
+                   [--session DIR|ZIP] [--lesson FILE] [--presenter] [--presenter-code CODE]
 
 Bad input is one line on stderr and exit status 2; a port in use, status 1.
 """
@@ -48,6 +48,28 @@ def _host(text: str) -> str:
     raise argparse.ArgumentTypeError(f"{text!r} is not an address of this machine (use 127.0.0.1, or 0.0.0.0 for all)")
 
 
+def _session(a):
+    """--session: the OpenCap session read (trials/session.py) and its model evaluated once; 2 (after one line
+    on stderr) if it cannot be, or if --model/--trial came with it."""
+    import explorer
+    from explorer.trials.session import read_session
+
+    if a.model or a.trial:
+        print("error: --session: the session gives the model and the trials (no --model or --trial with it)",
+              file=sys.stderr)
+        return 2
+    try:
+        session = read_session(a.session)
+        explorer.evaluate(session.model, [[0.0, 90.0, -90.0, 0.0]])  # fail now, not in the browser
+    except (explorer.ModelError, explorer.InputError, OSError) as e:
+        print(f"error: --session {a.session}: {str(e).splitlines()[0] if str(e) else type(e).__name__}", file=sys.stderr)
+        return 2
+    for n in session.notes:
+        print(f"note: {n}", file=sys.stderr)
+    print(f"Session {session.name}: {session.model_file}, {len(session.trials)} trial(s)", flush=True)
+    return session
+
+
 def main(argv=None, prog: str = "explorer serve") -> int:
     """Serve the explorer until interrupted; 0, or 2 for bad input (one line), 1 for a port in use."""
     ap = _Parser(prog=prog, description="Interactive posture explorer (Induced Acceleration Analysis, sit-to-stand).")
@@ -59,6 +81,8 @@ def main(argv=None, prog: str = "explorer serve") -> int:
                     "angles); default: the bundled motion-capture sit-to-stand (five rises)")
     ap.add_argument("--grf", default=None, help="ground reaction forces (.mot) marking the right foot's stance "
                     "(default: a *_grf.mot beside an *_ik.mot trial)")
+    ap.add_argument("--session", default=None, metavar="DIR|ZIP", help="an OpenCap session as it downloads (folder or "
+                    ".zip): the subject's scaled model, its trials listed in the Trial folder")
     ap.add_argument("--lesson", default=None, help="a lesson (.yaml/.json, see docs/lessons.md) to step through; "
                     "the bundled ones are in assets/lessons/")
     ap.add_argument("--presenter", action="store_true", help="the first tab opened from this machine (127.0.0.1) "
@@ -75,8 +99,11 @@ def main(argv=None, prog: str = "explorer serve") -> int:
     import explorer
     from explorer.app.server import App, BadHost, PortInUse
 
+    session = _session(a) if a.session else None
+    if session == 2:
+        return 2
     try:
-        model = explorer.load_model(a.model) if a.model else explorer.load_model()
+        model = session.model if session else explorer.load_model(a.model) if a.model else explorer.load_model()
         explorer.evaluate(model, [[0.0, 90.0, -90.0, 0.0]])  # fail now, not in the browser
     except (explorer.ModelError, explorer.InputError, OSError) as e:
         print(f"error: --model {a.model}: {str(e).splitlines()[0] if str(e) else type(e).__name__}", file=sys.stderr)
@@ -106,7 +133,7 @@ def main(argv=None, prog: str = "explorer serve") -> int:
         return 2
     try:
         app = App(model, host=a.host, port=a.port, exports_dir=a.exports, trial=a.trial, grf=a.grf, lesson=lesson,
-                  presenter=a.presenter, code=code.upper() if code else None)
+                  presenter=a.presenter, code=code.upper() if code else None, session=session)
     except BadHost as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
