@@ -12,7 +12,7 @@ part of scaling does to the potentials.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cache
 
 import numpy as np
 
@@ -53,7 +53,7 @@ def fingerprint(model: Model) -> Fingerprint:
                        tuple(sorted((c.name, tuple(c.range)) for c in model.coordinates.values())))
 
 
-@lru_cache(maxsize=None)
+@cache
 def _generic(name: str) -> tuple[Model, Fingerprint]:
     model = load_model(GENERIC_MODELS[name])
     return model, fingerprint(model)

@@ -16,7 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
-from explorer.cli import generic as gen
+from explorer.cli.generic import (add_generic_option, add_report_parser, add_table_columns, cmd_report, evaluate_generic,
+                                   generic_for, generic_json, print_generic_table, trial_generic)
 from explorer.cli.session import add_parser as add_session_parser, cmd_session, print_notes
 from explorer.errors import InputError, ModelError
 from explorer.dynamics.evaluation import Options, Result, evaluate
@@ -103,7 +104,7 @@ def build_parser() -> argparse.ArgumentParser:
     ev.add_argument("--capacity", action="store_true", help="also each muscle's maximum contribution (m s^-2) and the polygon")
     _add_strength_option(ev)
     _add_model_options(ev)
-    gen.add_generic_option(ev)
+    add_generic_option(ev)
 
     cp = sub.add_parser("compare", help="posture A against posture B: every muscle's change in potential and capacity")
     cp.add_argument("--a", type=_angle, nargs=4, required=True, metavar=("T1", "T2", "T3", "TILT"))
@@ -136,7 +137,7 @@ def build_parser() -> argparse.ArgumentParser:
     gr.add_argument("--workers", type=_positive(int, "processes"), default=1, metavar="N",
                     help="worker processes (default 1)")
     _add_model_options(gr)
-    gen.add_generic_option(gr)
+    add_generic_option(gr)
 
     tr = sub.add_parser("trial", help="a trial frame by frame: potentials, sit-to-stand repetitions and phases, Figure 4")
     tr.add_argument("file", type=Path, metavar="FILE", help=".mot/.sto coordinates or .csv of sagittal angles")
@@ -151,7 +152,7 @@ def build_parser() -> argparse.ArgumentParser:
     tr.add_argument("--grf", type=Path, metavar="GRF.mot", help="ground reaction forces: mark right-foot stance frames")
     tr.add_argument("--threshold", type=float, default=20.0, metavar="N", help="vertical force for stance (default 20 N)")
     _add_model_options(tr)
-    gen.add_generic_option(tr)
+    add_generic_option(tr)
 
     ct = sub.add_parser("compare-trials", help="two recordings of the same movement: potentials over momentum transfer")
     ct.add_argument("a", type=Path, metavar="A", help="the reference recording (e.g. motion capture)")
@@ -174,7 +175,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     sub.add_parser("serve", add_help=False, help="the explorer in the browser (explorer serve --help for its options)")
     add_session_parser(sub)
-    gen.add_report_parser(sub)
+    add_report_parser(sub)
 
     be = sub.add_parser("bench", help="time one posture, the whole grid, and OpenSim doing the same")
     be.add_argument("--repeats", type=_positive(int, "repetitions"), default=200,
@@ -264,7 +265,7 @@ def cmd_evaluate(args) -> None:
         from explorer.analyses.capacity import maximum_contributions, zonotope
 
         caps = maximum_contributions(model, res, dict(args.strength))
-    match, cmp = gen.evaluate_generic(model, res) if args.generic else (None, None)
+    match, cmp = evaluate_generic(model, res) if args.generic else (None, None)
     if args.json:
         rows = _rows(res)
         if caps is not None:
@@ -274,7 +275,7 @@ def cmd_evaluate(args) -> None:
                 row["polygon"] = zonotope(caps[i].T).tolist()
         out = {"model": model.name, "options": vars(res.options), "muscles": res.muscles, "rows": rows}
         if cmp is not None:
-            out["generic"] = gen.generic_json(match, cmp)
+            out["generic"] = generic_json(match, cmp)
             for i, row in enumerate(rows):
                 row["generic"] = cmp.row(i)
         json.dump(out, sys.stdout, indent=1)
@@ -283,7 +284,7 @@ def cmd_evaluate(args) -> None:
         _print_table(res, caps)
         for i in range(len(res.postures) if cmp is not None else 0):
             print(f"posture {i + 1}: " if len(res.postures) > 1 else "", end="")
-            gen.print_generic_table(cmp, i)
+            print_generic_table(cmp, i)
 
 
 def _check_folder(out: Path) -> None:
@@ -301,7 +302,7 @@ def cmd_grid(args) -> None:
 
     writer = streaming.TableWriter(args.out)  # checks the name, the folder and pyarrow first
     model = load_model(args.model)  # and the model, before any worker starts
-    generic = gen.generic_for(model).spec if args.generic else None
+    generic = generic_for(model).spec if args.generic else None
     options = Options(args.pivot, args.bilateral, args.welded_foot)
     begin = time.perf_counter()
     with tqdm(total=grid.box_size(args.step), unit=" postures", unit_scale=True, disable=None, file=sys.stderr,
@@ -347,14 +348,14 @@ def cmd_trial(args) -> None:
     fig4 = f4.figure4(res, reps, args.muscles or f4.DEFAULT_MUSCLES, args.window) if args.figure4 else None
     cmp, overlay = None, None
     if args.generic:
-        match, res_g, cmp = gen.trial_generic(model, res, res.options)
+        match, res_g, cmp = trial_generic(model, res, res.options)
         if fig4 is not None:  # the subject's rises, the generic model's potentials at the same postures
             overlay = {f"generic ({match.family})": f4.figure4(res_g, reps, args.muscles or f4.DEFAULT_MUSCLES, args.window)}
     if args.phases:
         _print_phases(args, t, reps)
     if args.out is not None:
         table = tr.trial_table(t, res, reps)
-        (gen.add_table_columns(table, cmp) if cmp is not None else table).to_csv(args.out, index=False)
+        (add_table_columns(table, cmp) if cmp is not None else table).to_csv(args.out, index=False)
         marked = f", {int(t.marked.sum())} {t.marked_label} frames" if t.marked is not None else ""
         print(f"{args.out}: {len(t.time)} frames x {len(res.muscles)} muscles{marked}, {reps.count} repetitions, "
               f"{int(reps.chair_contact.sum())} chair-contact frames; computed in {elapsed * 1e3:.1f} ms",
@@ -498,7 +499,7 @@ def cmd_bench(args) -> None:
     run(args)
 
 
-COMMANDS = {"report": gen.cmd_report, "evaluate": cmd_evaluate, "grid": cmd_grid, "trial": cmd_trial, "compare-trials": cmd_compare_trials,
+COMMANDS = {"report": cmd_report, "evaluate": cmd_evaluate, "grid": cmd_grid, "trial": cmd_trial, "compare-trials": cmd_compare_trials,
             "compare": cmd_compare, "search": cmd_search, "check3d": cmd_check3d, "explain": cmd_explain,
             "bench": cmd_bench, "session": cmd_session}
 

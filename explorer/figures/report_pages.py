@@ -11,7 +11,6 @@ from pathlib import Path
 import numpy as np
 
 from explorer.errors import InputError
-from explorer.trials.phases import EVENTS
 from explorer.trials.subject_report import SubjectReport, TrialReport, lever_rows
 
 A4 = (8.27, 11.69)  # inches

@@ -6,8 +6,7 @@ import pytest
 import explorer
 from explorer.analyses import levers
 from explorer.errors import InputError
-
-from ..conftest import random_postures
+from tests.support import random_postures
 
 
 def geometry(model, p):

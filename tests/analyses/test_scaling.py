@@ -11,8 +11,7 @@ from explorer.analyses.scaling import body_factors, one_at_a_time, with_parts
 from explorer.analyses.subject import compare_to_generic
 from explorer.errors import InputError
 from explorer.osim.loading import ASSETS
-
-from ..conftest import ROOT, random_postures
+from tests.support import ROOT, random_postures
 
 
 @pytest.fixture(scope="module")

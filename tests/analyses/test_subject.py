@@ -8,8 +8,7 @@ import pytest
 import explorer
 from explorer.analyses.subject import compare_to_generic, generic_model_of, total_mass
 from explorer.errors import InputError
-
-from ..conftest import random_postures
+from tests.support import random_postures
 
 
 @pytest.fixture(scope="module")

@@ -2,8 +2,6 @@
 
 import json
 import re
-import subprocess
-import sys
 
 import numpy as np
 import pandas as pd
@@ -11,14 +9,13 @@ import pytest
 
 import explorer
 from explorer.osim.loading import bundled_osim
-
-from ..conftest import ROOT
+from tests.support import ROOT, run_cli
 
 K = 0.9  # every mass and inertia of the test subject, times this
 
 
 def run(*args):
-    return subprocess.run([sys.executable, "-m", "explorer", *args], capture_output=True, text=True, cwd=ROOT, timeout=300)
+    return run_cli(*args, cwd=ROOT)  # main() in this process
 
 
 @pytest.fixture(scope="module")

@@ -1,8 +1,6 @@
 """`python -m explorer report DIR --out F.pdf|F.html` on the example OpenCap session, as a user runs it."""
 
 import re
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -11,14 +9,13 @@ from explorer.analyses import levers as lv
 from explorer.osim.loading import ASSETS
 from explorer.trials import trial as tr
 from explorer.trials.session import read_session
-
-from ..conftest import ROOT
+from tests.support import ROOT, run_cli
 
 SESSION = ASSETS / "sessions" / "OpenCapData_example"
 
 
 def run(*args):
-    return subprocess.run([sys.executable, "-m", "explorer", *args], capture_output=True, text=True, cwd=ROOT, timeout=600)
+    return run_cli(*args, cwd=ROOT)  # main() in this process
 
 
 @pytest.fixture(scope="module")

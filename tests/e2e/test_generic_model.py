@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import re
 
-from explorer.osim.loading import bundled_osim
 from helpers import open_folder, wait_text
+
+from explorer.osim.loading import bundled_osim
 
 K = 0.9
 

@@ -12,21 +12,18 @@ from pathlib import Path
 
 import numpy as np
 
-from explorer.analyses.subject import generic_result
-from explorer.trials import figure4 as fig4
-from explorer.trials import trial as trials
 from explorer import uploads
-
-from explorer.app import gui_images
-from explorer.app import sessions
+from explorer.app import gui_images, sessions
+from explorer.app.generic_overlay import GENERIC, GenericOverlay
 from explorer.app.jobs import upload_job
 from explorer.figures.trial_figures import CURVE_CHOICES, curve_members, figure4, frame_phase, repetitions_note, spread_image
+from explorer.trials import figure4 as fig4
+from explorer.trials import trial as trials
 
 # Recordings to overlay: label -> bundled file (the same movement, measured other ways).
 OVERLAYS = {"none": None, "smartphone video (OpenCap mono)": "opencap_sts_video_mono.mot",
             "smartphone video (WHAM)": "opencap_sts_video_wham.mot", "motion capture": "opencap_sts_mocap.mot",
-            "the generic model of this model's family": "generic"}
-GENERIC = "generic"  # the overlay is this trial on the generic model (analyses.subject), not another recording
+            "the generic model of this model's family": GENERIC}
 
 log = logging.getLogger("explorer.app")
 
@@ -61,7 +58,7 @@ class TrialPanel:
         self.reps = None
         self.other = None  # the overlay recording (a panel display choice, like the curves)
         self._other_res = (None, None)
-        self._generic = (None, (None, None))  # (key, (GenericMatch, generic Result at the trial's postures))
+        self._generic = GenericOverlay()
         self.playing = False
         self.play_stats = (0, 0.0)
         self._silent = self._dragging = False
@@ -205,11 +202,7 @@ class TrialPanel:
         window, other_trial = self.window.value, self.other
         note = ""
         if self.other is GENERIC:  # the same postures and rises on the generic model
-            match = self._generic[1][0]
-            other_trial = replace(t, name=f"generic {match.family}") if ores is not None else None
-            oreps = reps
-            note = (f" Dashed: the generic model **{match.family}** at the same postures and rises." if ores is not None
-                    else f" No generic model to overlay: {match.reason}.")
+            other_trial, oreps, note = self._generic.label(t, reps, ores)
         elif ores is not None:
             oreps = trials.repetitions(other_trial, ores)
             note = f" Dashed: **{other_trial.name}**, {oreps.count} repetitions."
@@ -231,10 +224,7 @@ class TrialPanel:
         if self.other is None:
             return None
         if self.other is GENERIC:
-            key = (id(self.state.trial), id(self.state.model), self.state.options)
-            if self._generic[0] != key:
-                self._generic = (key, generic_result(self.state.model, self.state.trial.postures, self.state.options))
-            return self._generic[1][1]
+            return self._generic.result(self.state)
         key = (id(self.other), id(self.state.model), self.state.options)
         if self._other_res[0] != key:
             self._other_res = (key, self.state.evaluate_many(self.other.postures))
@@ -246,9 +236,7 @@ class TrialPanel:
 
     def _pick_overlay(self):
         name = OVERLAYS[self.overlay.value]
-        if name == GENERIC:
-            return self._set_overlay(GENERIC)
-        self._set_overlay(None if name is None else trials.load_trial(
+        self._set_overlay(name if name in (None, GENERIC) else trials.load_trial(
             trials.TRIALS_DIR / name, model=self.state.model, bundled_as_written=True))
 
     def _on_overlay_upload(self, f):
