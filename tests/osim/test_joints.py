@@ -9,7 +9,6 @@ import explorer
 from explorer.errors import ModelError
 from explorer.osim import joints
 from explorer.paths import kinematics
-
 from tests.support import opensim_or_skip
 from tests.support.synthetic import frames, model_xml
 
@@ -46,11 +45,13 @@ def joints_xml() -> str:
         extra.append(_joint(tag, f"j{i}", "lower", f"b{i}", "".join(_coord(f"b{i}_q{c}", 0.1 * (c + 1)) for c in range(k))))
     bodies.append(_body("ell"))
     coords = "".join(_coord(f"ell_q{c}", d) for c, d in enumerate(ELLIPSOID_DEFAULTS))
-    extra.append(_joint("EllipsoidJoint", "je", "upper", "ell", coords, f"<radii_x_y_z>{' '.join(map(str, RADII))}</radii_x_y_z>"))
+    radii = f"<radii_x_y_z>{' '.join(map(str, RADII))}</radii_x_y_z>"
+    extra.append(_joint("EllipsoidJoint", "je", "upper", "ell", coords, radii))
     bodies.append(_body("scap"))
     coords = "".join(_coord(f"scap_q{c}", d) for c, d in enumerate(SCAPULA_DEFAULTS))
     extra.append(_joint("ScapulothoracicJoint", "js", "upper", "scap", coords, SCAPULA))
-    return model_xml(extra_joint="\n".join(extra)).replace("</objects></BodySet>", "\n".join(bodies) + "</objects></BodySet>")
+    text = model_xml(extra_joint="\n".join(extra))
+    return text.replace("</objects></BodySet>", "\n".join(bodies) + "</objects></BodySet>")
 
 
 @pytest.fixture(scope="module")
@@ -76,6 +77,19 @@ def _relative(sk, x, child):
     return np.linalg.inv(parent @ f) @ x[sk.index(child)] @ m
 
 
+def _expected(tag, v):
+    """R_FM and p_FM of each exact type at coordinates v, by hand."""
+    ex, ey, ez = np.eye(3)
+    if tag == "UniversalJoint":
+        return _rot(ex, v[0]) @ _rot(ey, v[1]), np.zeros(3)
+    if tag == "SliderJoint":
+        return np.eye(3), np.array([v[0], 0, 0])
+    if tag == "PlanarJoint":
+        return _rot(ez, v[0]), np.array([v[1], v[2], 0])
+    xyz = _rot(ex, v[0]) @ _rot(ey, v[1]) @ _rot(ez, v[2])  # Gimbal, Ball, Free
+    return xyz, np.array(v[3:]) if tag == "FreeJoint" else np.zeros(3)
+
+
 def test_each_exact_type_is_its_rotation_sequence(path):
     """Independently of the axis tables: R_FM and p_FM from the coordinates by hand."""
     model = explorer.read_osim(path)
@@ -86,15 +100,7 @@ def test_each_exact_type_is_its_rotation_sequence(path):
     ex, ey, ez = np.eye(3)
     for i, tag in enumerate(EXACT):
         v = [q[0, sk.coordinate_index(f"b{i}_q{c}")] for c in range(EXACT[tag])]
-        xyz = _rot(ex, v[0]) @ _rot(ey, v[1]) @ _rot(ez, v[2]) if len(v) >= 3 else None
-        r, p = {
-            "UniversalJoint": lambda: (_rot(ex, v[0]) @ _rot(ey, v[1]), np.zeros(3)),
-            "GimbalJoint": lambda: (xyz, np.zeros(3)),
-            "BallJoint": lambda: (xyz, np.zeros(3)),
-            "FreeJoint": lambda: (xyz, np.array(v[3:])),
-            "SliderJoint": lambda: (np.eye(3), np.array([v[0], 0, 0])),
-            "PlanarJoint": lambda: (_rot(ez, v[0]), np.array([v[1], v[2], 0])),
-        }[tag]()
+        r, p = _expected(tag, v)
         xfm = _relative(sk, x, f"b{i}")
         assert np.abs(xfm[:3, :3] - r).max() < 1e-12 and np.abs(xfm[:3, 3] - p).max() < 1e-12, tag
     # The EllipsoidJoint at its defaults: body-fixed XYZ, the origin at (a n_x, b n_y, c n_z), n its z axis.
@@ -155,3 +161,14 @@ def test_a_held_joint_is_not_moved_silently(path):
     explorer.path_geometry(model, {"ell_q0": ELLIPSOID_DEFAULTS[0], "q2": 0.3})  # its default: fine
     with pytest.raises(InputError, match="coordinate 'scap_q3' of ScapulothoracicJoint 'js' is read only at its default"):
         explorer.path_geometry(model, {"scap_q3": [0.25, 0.5]})
+
+
+def test_the_json_form_keeps_every_joint_type(path):
+    from explorer.osim.json_form import from_json, to_json
+
+    model = explorer.read_osim(path)
+    again = from_json(to_json(model), "again.json")
+    assert [j.held for j in again.joints] == [j.held for j in model.joints]
+    sk, sk2 = kinematics.skeleton(model), kinematics.skeleton(again)
+    q = np.random.default_rng(6).uniform(-1, 1, size=(4, len(sk.coordinate_names)))
+    assert np.array_equal(kinematics.forward_kinematics(sk, q).transforms, kinematics.forward_kinematics(sk2, q).transforms)

@@ -6,8 +6,6 @@ installed. The rises and postures must come out the same; what was ignored is sa
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -15,8 +13,7 @@ import pytest
 import explorer
 from explorer.errors import InputError
 from explorer.trials import recording, trial
-
-from tests.support import ROOT
+from tests.support import ROOT, run_cli
 
 TRIALS = trial.TRIALS_DIR
 MOT = TRIALS / "opencap_sts_mocap.mot"
@@ -58,7 +55,7 @@ def in_radians(table):
 
 
 def _cli(*args):
-    return subprocess.run([sys.executable, "-m", "explorer", *map(str, args)], capture_output=True, text=True, cwd=ROOT)
+    return run_cli(*args, cwd=ROOT)
 
 
 def test_extra_columns_renamed_translations_and_radians_give_the_rises_with_one_note(tmp_path, source, reference):
@@ -72,7 +69,8 @@ def test_extra_columns_renamed_translations_and_radians_give_the_rises_with_one_
     out = json.loads(r.stdout)
     assert set(out) == {"file", "frames", "rate_hz", "sit_to_stand", "repetitions", "chair_contact_frames"}
     assert out["frames"] == 1328 and out["rate_hz"] == 100.0 and out["sit_to_stand"] is True
-    got = np.array([[rep[e] for e in ("onset", "seat_off", "momentum_transfer_end", "standing")] for rep in out["repetitions"]])
+    events = ("onset", "seat_off", "momentum_transfer_end", "standing")
+    got = np.array([[rep[e] for e in events] for rep in out["repetitions"]])
     np.testing.assert_array_equal(got, reference[1])
     notes = r.stderr.splitlines()
     assert len(notes) == 1 and notes[0].startswith("note: lab.sto: ignored 3 column(s)")
@@ -127,6 +125,19 @@ def test_csv_with_a_header_row(tmp_path, gait, source, reference):
     assert trial.read_trial(trial.SYNTHETIC_TRIAL).marked is not None  # sagittal angles with momentum transfer
 
 
+def test_radians_without_indegrees_get_a_note_and_quoted_csv_names_are_read(tmp_path, gait, source, reference):
+    """A file in radians with no inDegrees line reads as degrees (OpenSim's default) with a note saying how to
+    say otherwise; a CSV whose header row quotes its names reads as without the quotes."""
+    f = write(tmp_path / "rad.mot", source.columns, in_radians(source), header=("Coordinates",))
+    t = trial.read_trial(f, gait)
+    assert len(t.notes) == 1 and "rad.mot: no inDegrees line and every sagittal angle within +-3.19" in t.notes[0]
+    assert "add inDegrees=no" in t.notes[0]
+    degrees = write(tmp_path / "deg.mot", source.columns, source.data, header=("Coordinates",))
+    assert trial.read_trial(degrees, gait).notes == ()
+    quoted = write(tmp_path / "q.csv", [f'"{c}"' for c in source.columns], source.data, header=None, sep=",")
+    np.testing.assert_allclose(trial.read_trial(quoted, gait).postures, reference[0].postures, atol=1e-9)
+
+
 def test_a_missing_sagittal_coordinate_is_refused_in_one_line(tmp_path, gait, source):
     keep = [j for j, c in enumerate(source.columns) if c != "knee_angle_r"]
     f = write(tmp_path / "noknee.sto", [source.columns[j] for j in keep], source.data[:, keep], header=("inDegrees=yes",))
@@ -160,7 +171,7 @@ def test_a_file_written_for_laiuhlrich2022_is_read_with_its_signs_when_it_proves
     t = trial.read_trial(LAI_MOT, gait)
     np.testing.assert_allclose(t.postures, reference[0].postures[::2], atol=1e-4)
     said = [n for n in t.notes if "sign convention" in n]
-    assert len(said) == 1 and "LaiUhlrich2022" in said[0] and "knee_angle_r_beta" in said[0] and "knee_angle_r reversed" in said[0]
+    assert len(said) == 1 and all(w in said[0] for w in ("LaiUhlrich2022", "knee_angle_r_beta", "knee_angle_r reversed"))
     # Without the proving column: the same values stay one refusal.
     lai = recording.read_table(LAI_MOT)
     keep = [j for j, c in enumerate(lai.columns) if not c.startswith("knee_angle_") or not c.endswith("_beta")]

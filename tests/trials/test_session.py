@@ -6,8 +6,6 @@ from __future__ import annotations
 import json
 import shutil
 import stat
-import subprocess
-import sys
 import zipfile
 
 import numpy as np
@@ -16,14 +14,13 @@ import pytest
 import explorer
 from explorer.errors import InputError
 from explorer.trials import session, trial
-
-from tests.support import ROOT
+from tests.support import ROOT, run_cli
 
 EXAMPLE = session.EXAMPLE_SESSION
 
 
 def _cli(*args):
-    return subprocess.run([sys.executable, "-m", "explorer", *map(str, args)], capture_output=True, text=True, cwd=ROOT)
+    return run_cli(*args, cwd=ROOT)
 
 
 def zip_folder(folder, dest, top=None, extra=()):
@@ -151,7 +148,8 @@ def test_size_limits_at_the_boundary(tmp_path, monkeypatch):
     monkeypatch.setitem(session.MAX_BYTES, ".mot", 1000)
     with pytest.raises(InputError, match="no model"):  # extracted: the session then lacks a model
         session.read_session(at)
-    with pytest.raises(InputError, match="over.zip: 'S/OpenSimData/Kinematics/a.mot' is 1001 bytes, over the 1000 bytes limit for a .mot file"):
+    with pytest.raises(InputError, match="over.zip: 'S/OpenSimData/Kinematics/a.mot' is 1001 bytes, over the 1000 "
+                                         "bytes limit for a .mot file"):
         session.read_session(over)
     monkeypatch.setitem(session.MAX_BYTES, ".mot", 64 * 2**20)
     bomb = _zip(tmp_path, [("S/OpenSimData/Kinematics/a.mot", b"\0" * (65 * 2**20))], "bomb.zip")
@@ -159,8 +157,9 @@ def test_size_limits_at_the_boundary(tmp_path, monkeypatch):
     with pytest.raises(InputError, match="bomb.zip: .* is 65.0 MB, over the 64.0 MB limit for a .mot file"):
         session.read_session(bomb)
     monkeypatch.setattr(session, "MAX_TOTAL_BYTES", 1999)
-    two = _zip(tmp_path, [("S/OpenSimData/Kinematics/a.mot", b"x" * 1000), ("S/OpenSimData/Kinematics/b.mot", b"x" * 1000)], "two.zip")
-    with pytest.raises(InputError, match="two.zip: 'S/OpenSimData/Kinematics/b.mot' inflates past the 1999 bytes limit in all"):
+    two = _zip(tmp_path, [(f"S/OpenSimData/Kinematics/{n}.mot", b"x" * 1000) for n in "ab"], "two.zip")
+    with pytest.raises(InputError, match="two.zip: 'S/OpenSimData/Kinematics/b.mot' inflates past the 1999 bytes "
+                                         "limit in all"):
         session.read_session(two)
     monkeypatch.setattr(session, "MAX_TOTAL_BYTES", 2000)
     with pytest.raises(InputError, match="no model"):
@@ -205,7 +204,8 @@ def test_metadata_and_its_faults(tmp_path):
     shutil.rmtree(tmp_path / "sess")
     s = session.read_session(_folder(tmp_path, metadata="mass_kg: 90\nheight_m: tall\n"))
     assert s.height_m is None and len(s.notes) == 2
-    assert "height_m 'tall' is not a positive number" in s.notes[0] and "mass_kg 90, but the model's bodies weigh 72.0 kg" in s.notes[1]
+    assert "height_m 'tall' is not a positive number" in s.notes[0]
+    assert "mass_kg 90, but the model's bodies weigh 72.0 kg" in s.notes[1]
     for text, message in (("a: &x [1]\nb: *x\n", "YAML aliases are not accepted"), ("- 1\n- 2\n", "not a mapping"),
                           ("a: [\n", "not valid YAML")):
         shutil.rmtree(tmp_path / "sess")
@@ -232,3 +232,30 @@ def test_models_and_trials_of_a_session(tmp_path):
         session.read_session(_folder(tmp_path, models=()))
     with pytest.raises(InputError, match="no such session folder or .zip"):
         session.read_session(tmp_path / "nothing")
+
+
+@pytest.mark.opensim
+def test_an_older_opencap_session_reads_too(tmp_path):
+    """Older sessions carry LaiArnoldModified2017_poly_withArms_weldHand_scaled.osim: the generic (bundled)
+    scaled here by OpenSim 4.6's own Model.scale (1.1 uniformly, to 70 kg), as OpenCap's pipeline writes it."""
+    osim = pytest.importorskip("opensim")
+    from explorer.osim.loading import ASSETS
+
+    root = _folder(tmp_path, models=(), metadata="mass_kg: 70.0\nheight_m: 1.7\n"
+                   "openSimModel: LaiArnoldModified2017_poly_withArms_weldHand\n")
+    model = osim.Model(str(ASSETS / "osim" / "LaiArnoldModified2017_poly_withArms_weldHand.osim"))
+    state = model.initSystem()
+    scales = osim.ScaleSet()
+    for i in range(model.getBodySet().getSize()):
+        sc = osim.Scale()
+        sc.setSegmentName(model.getBodySet().get(i).getName())
+        sc.setScaleFactors(osim.Vec3(1.1))
+        sc.setApply(True)
+        scales.cloneAndAppend(sc)
+    assert model.scale(state, scales, True, 70.0)
+    model.printToXML(str(root / "OpenSimData" / "Model" / "LaiArnoldModified2017_poly_withArms_weldHand_scaled.osim"))
+    s = session.read_session(root)
+    assert s.model_file == "LaiArnoldModified2017_poly_withArms_weldHand_scaled.osim" and s.notes == ()
+    assert abs(s.mass_kg - 70.0) < 1e-6 and s.height_m == 1.7 and s.trial_files == ("STS1.mot",)
+    reps = trial.repetitions(s.trials[0], explorer.evaluate(s.model, s.trials[0].postures, paths=False))
+    assert reps.count == 5

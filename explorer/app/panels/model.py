@@ -67,7 +67,8 @@ class ModelPanel:
             for h in (self.pivot, self.bilateral, self.welded):
                 h.on_update(lambda _: report.guard("Model options", self._on_options))
         state.subscribe("model", lambda m: self._show_info(m))
-        state.subscribe("session", lambda ses: report.guard("Session", self._add_model, sessions.model_label(ses), ses.model))
+        state.subscribe("session", lambda ses: report.guard("Session", self._add_model, sessions.model_label(ses),
+                                                            ses.model))
         self._matches = {}  # id(model) -> (model, GenericMatch)
         self._generic_job = Latest(self._show_generic, 0.15, report, "Generic model", alive=lambda: not state.closed)
         self.generic.on_update(lambda _: self._generic_job.request())
