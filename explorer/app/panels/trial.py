@@ -12,18 +12,19 @@ from pathlib import Path
 
 import numpy as np
 
-from explorer.trials import figure4 as fig4
-from explorer.trials import trial as trials
 from explorer import uploads
 
-from explorer.app import gui_images
-from explorer.app import sessions
+from explorer.app import gui_images, sessions
+from explorer.app.generic_overlay import GENERIC, GenericOverlay
 from explorer.app.upload_answers import answer_uploads
 from explorer.figures.trial_figures import CURVE_CHOICES, curve_members, figure4, frame_phase, repetitions_note, spread_image
+from explorer.trials import figure4 as fig4
+from explorer.trials import trial as trials
 
 # Recordings to overlay: label -> bundled file (the same movement, measured other ways).
 OVERLAYS = {"none": None, "smartphone video (OpenCap mono)": "opencap_sts_video_mono.mot",
-            "smartphone video (WHAM)": "opencap_sts_video_wham.mot", "motion capture": "opencap_sts_mocap.mot"}
+            "smartphone video (WHAM)": "opencap_sts_video_wham.mot", "motion capture": "opencap_sts_mocap.mot",
+            "the generic model of this model's family": GENERIC}
 
 log = logging.getLogger("explorer.app")
 
@@ -58,6 +59,7 @@ class TrialPanel:
         self.reps = None
         self.other = None  # the overlay recording (a panel display choice, like the curves)
         self._other_res = (None, None)
+        self._generic = GenericOverlay()
         self.playing = False
         self.play_stats = (0, 0.0)
         self._silent = self._dragging = False
@@ -195,7 +197,9 @@ class TrialPanel:
             return
         window, other_trial = self.window.value, self.other
         note = ""
-        if ores is not None:
+        if self.other is GENERIC:  # the same postures and rises on the generic model
+            other_trial, oreps, note = self._generic.label(t, reps, ores)
+        elif ores is not None:
             oreps = trials.repetitions(other_trial, ores)
             note = f" Dashed: **{other_trial.name}**, {oreps.count} repetitions."
 
@@ -215,6 +219,8 @@ class TrialPanel:
         """The overlay recording evaluated by the state (the only evaluate caller), cached per model and options."""
         if self.other is None:
             return None
+        if self.other is GENERIC:
+            return self._generic.result(self.state)
         key = (id(self.other), id(self.state.model), self.state.options)
         if self._other_res[0] != key:
             self._other_res = (key, self.state.evaluate_many(self.other.postures))
@@ -226,7 +232,7 @@ class TrialPanel:
 
     def _pick_overlay(self):
         name = OVERLAYS[self.overlay.value]
-        self._set_overlay(None if name is None else trials.load_trial(
+        self._set_overlay(name if name in (None, GENERIC) else trials.load_trial(
             trials.TRIALS_DIR / name, model=self.state.model, bundled_as_written=True))
 
     def _on_overlay_upload(self, f):
