@@ -113,3 +113,9 @@ def test_the_core_never_imports_viser_or_the_gui():
 def test_the_top_level_stays_small():
     top = sorted(p.name for p in PKG.glob("*.py"))
     assert len(top) <= 10, top
+
+
+def test_modules_stay_short():
+    long = sorted((str(p.relative_to(ROOT)), n) for p in PKG.rglob("*.py")
+                  if (n := len(p.read_text().splitlines())) > 320)
+    assert long == []

@@ -18,6 +18,7 @@ from pathlib import Path
 from explorer.analyses.quantities import QUANTITIES
 from explorer.teaching import lesson_writer, lessons
 from explorer.teaching.classroom import View
+from explorer.teaching import lesson_values
 
 
 class TeachingMixin:
@@ -30,7 +31,7 @@ class TeachingMixin:
     def load_lesson(self, lesson: lessons.Lesson):
         """Check the lesson against this tab's model, fill its captions with the model's numbers, go to step 1."""
         lessons.check(lesson, self.muscles, QUANTITIES)
-        captions = lessons.captions(self.model, lesson)  # the core's recipe: one evaluation per options set
+        captions = lesson_values.captions(self.model, lesson)  # the core's recipe: one evaluation per options set
         self.lesson, self.captions = lessons.Cursor(lesson), captions
         self._notify("lesson", self.lesson)
         self._apply_step()

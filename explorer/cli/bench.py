@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import os
 import statistics
-from pathlib import Path
 import time
 import tracemalloc
 

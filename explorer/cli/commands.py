@@ -7,183 +7,25 @@ one-line error on stderr and exit status 2, never a traceback.
 
 from __future__ import annotations
 
-import argparse
 import json
-import math
-import re
 import sys
 from pathlib import Path
 
 import numpy as np
 
-from explorer.cli.generic import (add_generic_option, add_report_parser, add_table_columns, cmd_report, evaluate_generic,
-                                   generic_for, generic_json, print_generic_table, trial_generic)
-from explorer.cli.session import add_parser as add_session_parser, cmd_session, print_notes
+from explorer.cli.generic import (cmd_report, evaluate_generic,
+                                   generic_for, generic_json, print_generic_table)
+from explorer.cli.session import cmd_session
+from explorer.cli.arguments import _check_folder, _Parser  # noqa: F401 (_Parser: where it was)
+from explorer.cli.parser import build_parser
+from explorer.cli.trial_commands import _print_phases, cmd_compare_trials, cmd_trial  # noqa: F401
 from explorer.errors import InputError, ModelError
 from explorer.dynamics.evaluation import Options, Result, evaluate
 from explorer.osim.loading import load_model
 from explorer.paths.muscles import MOMENT_ARM_COORDINATES
-from explorer.dynamics.posture import MAX_ANGLE_DEG, OPENSIM_COLUMNS, POSTURE_COLUMNS
+from explorer.dynamics.posture import OPENSIM_COLUMNS, POSTURE_COLUMNS
 
 EXIT_BAD_INPUT = 2
-
-
-# What argparse should read as a negative number, not an option: -20, -1e3, -.5, -inf, -nan.
-_NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*(e[-+]?\d+)?|\.\d+(e[-+]?\d+)?|inf(inity)?|nan)$", re.IGNORECASE)
-
-
-class _Parser(argparse.ArgumentParser):
-    def __init__(self, *args, **kwargs):
-        super().__init__(*args, **kwargs)
-        # argparse's own pattern misses -1e3 and -inf, so `--theta3 -inf` read as a missing value
-        self._negative_number_matcher = _NEGATIVE_NUMBER
-
-    def error(self, message):  # argparse's own errors: one line, status 2
-        raise InputError(message)
-
-
-def _angle(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number (degrees)") from None
-    if not math.isfinite(v):
-        raise argparse.ArgumentTypeError(f"{text!r} is not a finite angle (degrees)")
-    if abs(v) > MAX_ANGLE_DEG:
-        raise argparse.ArgumentTypeError(f"{text!r} is beyond +-{MAX_ANGLE_DEG:g} degrees")
-    return v
-
-
-def _positive(kind, unit: str):
-    """An argparse type: a finite number > 0 of `kind` (int or float)."""
-    def parse(text: str):
-        try:
-            v = kind(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{text!r} is not a {'whole ' if kind is int else ''}number ({unit})") from None
-        if not (math.isfinite(v) and v > 0):
-            raise argparse.ArgumentTypeError(f"{text!r}: use a number of {unit} greater than 0")
-        return v
-    return parse
-
-
-def _add_model_options(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--model", default=None, help="gait2354 (default), gait2392, LaiUhlrich2022, or a path to an .osim file")
-    p.add_argument("--pivot", choices=["B", "C", "T"], default="B", help="joint 0 at B (default), heel C or toe T")
-    p.add_argument("--bilateral", action="store_true", help="both legs move together (leg masses doubled)")
-    p.add_argument("--welded-foot", action="store_true", help="no joint 0: a 3-DOF chain on a fixed foot")
-
-
-def _strength(text: str) -> tuple[str, float]:
-    name, sep, value = text.rpartition("=")
-    try:
-        factor = float(value)
-    except ValueError:
-        factor = math.nan
-    if not sep or not name or not math.isfinite(factor):
-        raise argparse.ArgumentTypeError(f"{text!r}: use NAME=FACTOR, e.g. quadriceps=0.6")
-    return name, factor
-
-
-def _add_strength_option(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--strength", type=_strength, action="append", default=[], metavar="NAME=FACTOR",
-                   help="scale a muscle's or group's F_max, e.g. quadriceps=0.6 (repeatable)")
-
-
-def build_parser() -> argparse.ArgumentParser:
-    ap = _Parser(prog="python -m explorer", description="Muscle potentials of the 4-link sit-to-stand model.")
-    sub = ap.add_subparsers(dest="command", required=True, parser_class=_Parser)
-
-    ev = sub.add_parser("evaluate", help="potentials at one or many postures")
-    for name in ("theta1", "theta2", "theta3"):
-        ev.add_argument(f"--{name}", type=_angle, metavar="DEG")
-    ev.add_argument("--theta0", type=_angle, default=0.0, metavar="DEG", help="foot angle (default 0, foot flat)")
-    ev.add_argument("--pelvis-tilt", type=_angle, metavar="DEG", help="pelvic tilt, positive = posterior")
-    ev.add_argument("--postures", type=Path, metavar="FILE.json", help="a JSON list of [theta1, theta2, theta3, pelvic_tilt]")
-    ev.add_argument("--json", action="store_true", help="print JSON instead of a table")
-    ev.add_argument("--capacity", action="store_true", help="also each muscle's maximum contribution (m s^-2) and the polygon")
-    _add_strength_option(ev)
-    _add_model_options(ev)
-    add_generic_option(ev)
-
-    cp = sub.add_parser("compare", help="posture A against posture B: every muscle's change in potential and capacity")
-    cp.add_argument("--a", type=_angle, nargs=4, required=True, metavar=("T1", "T2", "T3", "TILT"))
-    cp.add_argument("--b", type=_angle, nargs=4, required=True, metavar=("T1", "T2", "T3", "TILT"))
-    cp.add_argument("--json", action="store_true")
-    _add_strength_option(cp)
-    _add_model_options(cp)
-
-    se = sub.add_parser("search", help="the grid postures that maximise a muscle group's support (capacity)")
-    se.add_argument("--muscles", nargs="+", required=True, metavar="NAME", help="muscles or groups, e.g. 'gluteus maximus'")
-    se.add_argument("--quantity", default="support capacity", help="support | progression | support capacity | progression capacity")
-    se.add_argument("--top", type=int, default=10)
-    se.add_argument("--json", action="store_true")
-    _add_strength_option(se)
-    _add_model_options(se)
-
-    c3 = sub.add_parser("check3d", help="the 2D potentials beside the full 3D OpenSim model's (needs opensim)")
-    for name in ("theta1", "theta2", "theta3"):
-        c3.add_argument(f"--{name}", type=_angle, required=True, metavar="DEG")
-    c3.add_argument("--pelvis-tilt", type=_angle, required=True, metavar="DEG")
-    c3.add_argument("--model", default=None)
-    c3.add_argument("--json", action="store_true")
-
-    gr = sub.add_parser("grid", help="the momentum-transfer grid (9,025 postures at 5 deg) to CSV or Parquet, streamed")
-    gr.add_argument("--out", type=Path, required=True, metavar="FILE.csv|FILE.parquet")
-    gr.add_argument("--step", type=_positive(float, "degrees"), default=5.0, metavar="DEG",
-                    help="grid step over Table 1's box (default 5; 1 gives about 3.9 million postures)")
-    gr.add_argument("--chunk", type=_positive(int, "postures"), default=10_000, metavar="N",
-                    help="box postures per chunk (memory scales with it; default 10000)")
-    gr.add_argument("--workers", type=_positive(int, "processes"), default=1, metavar="N",
-                    help="worker processes (default 1)")
-    _add_model_options(gr)
-    add_generic_option(gr)
-
-    tr = sub.add_parser("trial", help="a trial frame by frame: potentials, sit-to-stand repetitions and phases, Figure 4")
-    tr.add_argument("file", type=Path, metavar="FILE", help=".mot/.sto coordinates or .csv of sagittal angles")
-    tr.add_argument("--out", type=Path, metavar="FILE.csv", help="potentials per frame and muscle, with repetition, phase, chair contact")
-    tr.add_argument("--phases", action="store_true", help="print the repetitions and their phase events")
-    tr.add_argument("--json", action="store_true", help="with --phases: print JSON")
-    tr.add_argument("--figure4", type=Path, action="append", default=[], metavar="FILE.png|svg|csv",
-                    help="Figure 4, mean +- SD over the repetitions (repeatable)")
-    tr.add_argument("--window", choices=["rise", "momentum transfer"], default="rise", help="Figure 4's 0-100 %% span")
-    tr.add_argument("--muscles", nargs="+", metavar="NAME", help="Figure 4's muscles or groups (default: rectus femoris, "
-                    "gluteus maximus, biceps femoris LH, vasti, soleus)")
-    tr.add_argument("--grf", type=Path, metavar="GRF.mot", help="ground reaction forces: mark right-foot stance frames")
-    tr.add_argument("--threshold", type=float, default=20.0, metavar="N", help="vertical force for stance (default 20 N)")
-    _add_model_options(tr)
-    add_generic_option(tr)
-
-    ct = sub.add_parser("compare-trials", help="two recordings of the same movement: potentials over momentum transfer")
-    ct.add_argument("a", type=Path, metavar="A", help="the reference recording (e.g. motion capture)")
-    ct.add_argument("b", type=Path, metavar="B", help="the recording compared with it (e.g. smartphone video)")
-    ct.add_argument("--json", action="store_true")
-    ct.add_argument("--figure4", type=Path, metavar="FILE.png|svg|csv", help="Figure 4 of both recordings overlaid")
-    ct.add_argument("--window", choices=["rise", "momentum transfer"], default="rise", help="the overlay's 0-100 %% span")
-    _add_model_options(ct)
-
-    ex = sub.add_parser("explain", help="how one muscle's potential is computed at a posture, step by step, "
-                        "with units and the paper's equations (Markdown, or LaTeX for slides)")
-    ex.add_argument("--muscle", required=True, help="e.g. soleus_r")
-    for name in ("theta1", "theta2", "theta3"):
-        ex.add_argument(f"--{name}", type=_angle, required=True, metavar="DEG")
-    ex.add_argument("--theta0", type=_angle, default=0.0, metavar="DEG", help="foot angle (default 0, foot flat)")
-    ex.add_argument("--pelvis-tilt", type=_angle, required=True, metavar="DEG", help="pelvic tilt, positive = posterior")
-    ex.add_argument("--latex", action="store_true", help="LaTeX (amsmath) instead of Markdown")
-    ex.add_argument("--digits", type=int, choices=range(2, 10), default=4, metavar="2..9", help="significant figures (default 4)")
-    _add_model_options(ex)
-
-    sub.add_parser("serve", add_help=False, help="the explorer in the browser (explorer serve --help for its options)")
-    add_session_parser(sub)
-    add_report_parser(sub)
-
-    be = sub.add_parser("bench", help="time one posture, the whole grid, and OpenSim doing the same")
-    be.add_argument("--repeats", type=_positive(int, "repetitions"), default=200,
-                    help="single-posture repetitions (median reported)")
-    be.add_argument("--opensim-postures", type=_positive(int, "postures"), default=300,
-                    help="grid postures OpenSim is timed on")
-    be.add_argument("--model", default=None)
-    return ap
 
 
 def _read_postures(path: Path) -> np.ndarray:
@@ -287,11 +129,6 @@ def cmd_evaluate(args) -> None:
             print_generic_table(cmp, i)
 
 
-def _check_folder(out: Path) -> None:
-    if not out.parent.is_dir():
-        raise InputError(f"--out {out}: its folder {str(out.parent)!r} does not exist")
-
-
 def cmd_grid(args) -> None:
     import time
 
@@ -317,102 +154,6 @@ def cmd_grid(args) -> None:
     m = writer.rows // max(writer.postures, 1)
     print(f"{args.out}: {writer.postures} postures x {m} muscles = {writer.rows} rows in {elapsed:.1f} s "
           f"({writer.postures / elapsed:,.0f} postures/s, {args.workers} worker{'s' if args.workers > 1 else ''})")
-
-
-def cmd_trial(args) -> None:
-    import time
-
-    from explorer.trials import figure4 as f4
-    from explorer.trials import trial as tr
-
-    if args.json and not args.phases:
-        raise InputError("trial: --json goes with --phases")
-    if args.out is None and not args.phases and not args.figure4:
-        raise InputError("trial: give --out FILE.csv, --phases and/or --figure4 FILE")
-    if args.out is not None and args.out.suffix.lower() != ".csv":
-        raise InputError(f"{args.out}: use a .csv file name")
-    if args.out is not None:
-        _check_folder(args.out)
-    for path in args.figure4:
-        if not path.parent.exists():
-            raise InputError(f"--figure4 {path}: its folder {str(path.parent)!r} does not exist")
-        if path.suffix.lower() not in (".png", ".svg", ".csv"):
-            raise InputError(f"{path}: use a .png, .svg or .csv file name for --figure4")
-    model = load_model(args.model)
-    t = tr.load_trial(args.file, args.grf, args.threshold, model)  # with the model's own coordinates and signs
-    print_notes(t.notes)
-    start = time.perf_counter()
-    res = evaluate(model, t.postures, options=Options(args.pivot, args.bilateral, args.welded_foot), paths=False)
-    elapsed = time.perf_counter() - start
-    reps = tr.repetitions(t, res)
-    fig4 = f4.figure4(res, reps, args.muscles or f4.DEFAULT_MUSCLES, args.window) if args.figure4 else None
-    cmp, overlay = None, None
-    if args.generic:
-        match, res_g, cmp = trial_generic(model, res, res.options)
-        if fig4 is not None:  # the subject's rises, the generic model's potentials at the same postures
-            overlay = {f"generic ({match.family})": f4.figure4(res_g, reps, args.muscles or f4.DEFAULT_MUSCLES, args.window)}
-    if args.phases:
-        _print_phases(args, t, reps)
-    if args.out is not None:
-        table = tr.trial_table(t, res, reps)
-        (add_table_columns(table, cmp) if cmp is not None else table).to_csv(args.out, index=False)
-        marked = f", {int(t.marked.sum())} {t.marked_label} frames" if t.marked is not None else ""
-        print(f"{args.out}: {len(t.time)} frames x {len(res.muscles)} muscles{marked}, {reps.count} repetitions, "
-              f"{int(reps.chair_contact.sum())} chair-contact frames; computed in {elapsed * 1e3:.1f} ms",
-              file=sys.stderr if args.json else sys.stdout)
-    for path in args.figure4:
-        f4.export(fig4, path, title=f"{t.name}: {args.window}", overlay=overlay, name="subject" if overlay else "")
-        print(f"{path}: Figure 4 over {reps.count} repetitions ({args.window})", file=sys.stderr if args.json else sys.stdout)
-
-
-def _print_phases(args, t, reps) -> None:
-    from explorer.trials.phases import EVENTS
-
-    if args.json:
-        rate = t.rate_hz if math.isfinite(t.rate_hz) else None  # one frame: no rate
-        json.dump({"file": str(args.file), "frames": len(t.time), "rate_hz": rate, "sit_to_stand": reps.sit_to_stand,
-                   "repetitions": reps.as_dicts(), "chair_contact_frames": int(reps.chair_contact.sum())}, sys.stdout, indent=1)
-        print()
-        return
-    print(f"{args.file}: {len(t.time)} frames at {t.rate_hz:.4g} Hz, {t.time[0]:g} to {t.time[-1]:g} s"
-          if len(t.time) > 1 else f"{args.file}: 1 frame at {t.time[0]:g} s")
-    if not reps.sit_to_stand:
-        print("no rise from a seated rest: not a sit-to-stand (no repetitions)")
-        return
-    print(f"{'rep':>3s}" + "".join(f"{e.replace('_', ' '):>23s}" for e in EVENTS) + "   (s)")
-    for k, row in enumerate(reps.times(), 1):
-        print(f"{k:3d}" + "".join(f"{v:23.2f}" for v in row))
-    print(f"chair contact (before seat-off, and seated between rises): {int(reps.chair_contact.sum())} frames")
-
-
-def cmd_compare_trials(args) -> None:
-    from explorer.trials import agreement
-    from explorer.trials import trial as tr
-
-    if args.figure4 is not None and args.figure4.suffix.lower() not in (".png", ".svg", ".csv"):
-        raise InputError(f"{args.figure4}: use a .png, .svg or .csv file name for --figure4")
-    if args.figure4 is not None and not args.figure4.parent.exists():
-        raise InputError(f"--figure4 {args.figure4}: its folder {str(args.figure4.parent)!r} does not exist")
-    model = load_model(args.model)
-    a, b = tr.load_trial(args.a, model=model), tr.load_trial(args.b, model=model)
-    print_notes(a.notes + b.notes)
-    opts = Options(args.pivot, args.bilateral, args.welded_foot)
-    cmp = agreement.compare_trials(model, a, b, options=opts)
-    if args.figure4 is not None:
-        from explorer.trials import figure4 as f4
-
-        figs = []
-        for t in (a, b):
-            res = evaluate(model, t.postures, options=opts, paths=False)
-            figs.append(f4.figure4(res, tr.repetitions(t, res), window=args.window))
-        f4.export(figs[0], args.figure4, f"A {a.name}, B {b.name}: {args.window}", overlay={"B": figs[1]}, name="A")
-        print(f"{args.figure4}: Figure 4 of both recordings ({args.window})", file=sys.stderr if args.json else sys.stdout)
-    if args.json:
-        json.dump(agreement.as_dict(cmp, str(args.a), str(args.b)), sys.stdout, indent=1)
-        print()
-        return
-    for line in agreement.report_lines(cmp, str(args.a), str(args.b)):
-        print(line)
 
 
 def cmd_compare(args) -> None:

@@ -19,6 +19,7 @@ from explorer.app.state import TabState
 from explorer.teaching.classroom import Status
 from explorer.analyses.explain import parse_number
 from explorer.teaching.predict_reveal import Poll
+from explorer.teaching import lesson_values
 
 
 def make(model):
@@ -34,7 +35,7 @@ def test_lesson_steps_through_the_state(gait2354):
         st.subscribe(ev, lambda *a, ev=ev: seen[ev].append(a))
     lesson = lessons.read_lesson(next(p for p in lessons.bundled_lessons() if "soleus" in p.name))
     st.load_lesson(lesson)
-    caps = lessons.captions(gait2354, lesson)
+    caps = lesson_values.captions(gait2354, lesson)
     for k, step in enumerate(lesson.steps):
         if k:
             st.lesson_step(+1)

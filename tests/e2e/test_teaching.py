@@ -114,7 +114,7 @@ def test_wrong_code_does_not_present(classroom):
 def test_three_lessons_load_and_step(browser_context, server, tmp_path):
     import explorer
     from explorer.analyses import explain
-    from explorer.teaching import lessons
+    from explorer.teaching import lesson_values, lessons
     from explorer.dynamics.posture import opensim_angles
 
     pg = open_page(browser_context, server["url"])
@@ -123,7 +123,7 @@ def test_three_lessons_load_and_step(browser_context, server, tmp_path):
         model = explorer.load_model()
         for path in lessons.bundled_lessons():
             lesson = lessons.read_lesson(path)
-            caps = lessons.captions(model, lesson)
+            caps = lesson_values.captions(model, lesson)
             box = pg.get_by_text("Lesson", exact=True).first.locator("xpath=ancestor::*[.//input][1]//input").first
             box.click()
             pg.get_by_role("option", name=lesson.title, exact=True).click()

@@ -9,6 +9,7 @@ import explorer
 from explorer.analyses.quantities import QUANTITIES
 from explorer.teaching import lesson_writer, lessons
 from explorer.teaching.lessons import LessonError, Predict
+from explorer.teaching import lesson_values
 
 
 def _same(a, b):
@@ -39,7 +40,7 @@ def test_written_steps_round_trip_with_camera_and_question(gait2354, tmp_path):
     _same(back, lesson)
     assert back.steps[0].camera == cam and back.steps[1].camera == cam  # a step without its own keeps the last
     assert back.steps[1].predict.answer == "smallest" and back.steps[1].options.welded_foot
-    caps = lessons.captions(gait2354, back)
+    caps = lesson_values.captions(gait2354, back)
     assert "{" not in caps[0] + caps[1]
 
 
@@ -71,4 +72,4 @@ def test_placeholders_offered_are_all_accepted(gait2354):
     assert "{support:glut_max2_r}" in offered and "{foot_position}" in offered and "{accel_knee:glut_max2_r}" in offered
     s = lesson_writer.new_step("", (0, 0, 90, -90, 0), explorer.Options(), "Support potential", "glut_max2_r",
                                " ".join(offered), muscles=explorer.right_side_muscles(gait2354), quantities=QUANTITIES)
-    assert "{" not in lessons.captions(gait2354, lesson_writer.build("T", [s]))[0]
+    assert "{" not in lesson_values.captions(gait2354, lesson_writer.build("T", [s]))[0]

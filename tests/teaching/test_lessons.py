@@ -10,6 +10,7 @@ import explorer
 from explorer.teaching import lessons
 from explorer.teaching.lessons import LessonError
 from explorer.analyses.quantities import QUANTITIES
+from explorer.teaching import lesson_values
 MINIMAL = {"title": "T", "steps": [{"posture": {"theta1": 0, "theta2": 90, "theta3": -90, "pelvic_tilt": 0},
                                     "quantity": "Support potential", "muscle": "soleus_r", "caption": "c"}]}
 
@@ -25,14 +26,14 @@ def test_three_bundled_lessons_load_and_check(gait2354):
     for p in paths:
         lesson = lessons.read_lesson(p, muscles=muscles, quantities=QUANTITIES)
         assert len(lesson.steps) >= 3 and lesson.title and lesson.source
-        caps = lessons.captions(gait2354, lesson)
+        caps = lesson_values.captions(gait2354, lesson)
         assert all("{" not in c for c in caps)
 
 
 def _values(model, name):
     lesson = lessons.read_lesson(_bundled(name))
-    results = lessons.evaluate_steps(model, lesson)
-    return lesson, lambda field, muscle, step: lessons.value(model, results, field, muscle, step - 1)
+    results = lesson_values.evaluate_steps(model, lesson)
+    return lesson, lambda field, muscle, step: lesson_values.value(model, results, field, muscle, step - 1)
 
 
 def test_pelvic_tilt_lesson_claims(gait2354):

@@ -1,0 +1,79 @@
+"""The command line's argument types and shared options: angles in degrees, positive counts, strength
+factors, the model options; a parser whose errors are one line (InputError, exit status 2)."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import re
+from pathlib import Path
+
+from explorer.dynamics.posture import MAX_ANGLE_DEG
+from explorer.errors import InputError
+
+
+# What argparse should read as a negative number, not an option: -20, -1e3, -.5, -inf, -nan.
+_NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*(e[-+]?\d+)?|\.\d+(e[-+]?\d+)?|inf(inity)?|nan)$", re.IGNORECASE)
+
+
+class _Parser(argparse.ArgumentParser):
+    def __init__(self, *args, **kwargs):
+        super().__init__(*args, **kwargs)
+        # argparse's own pattern misses -1e3 and -inf, so `--theta3 -inf` read as a missing value
+        self._negative_number_matcher = _NEGATIVE_NUMBER
+
+    def error(self, message):  # argparse's own errors: one line, status 2
+        raise InputError(message)
+
+
+def _angle(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number (degrees)") from None
+    if not math.isfinite(v):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a finite angle (degrees)")
+    if abs(v) > MAX_ANGLE_DEG:
+        raise argparse.ArgumentTypeError(f"{text!r} is beyond +-{MAX_ANGLE_DEG:g} degrees")
+    return v
+
+
+def _positive(kind, unit: str):
+    """An argparse type: a finite number > 0 of `kind` (int or float)."""
+    def parse(text: str):
+        try:
+            v = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a {'whole ' if kind is int else ''}number ({unit})") from None
+        if not (math.isfinite(v) and v > 0):
+            raise argparse.ArgumentTypeError(f"{text!r}: use a number of {unit} greater than 0")
+        return v
+    return parse
+
+
+def _add_model_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--model", default=None, help="gait2354 (default), gait2392, LaiUhlrich2022, or a path to an .osim file")
+    p.add_argument("--pivot", choices=["B", "C", "T"], default="B", help="joint 0 at B (default), heel C or toe T")
+    p.add_argument("--bilateral", action="store_true", help="both legs move together (leg masses doubled)")
+    p.add_argument("--welded-foot", action="store_true", help="no joint 0: a 3-DOF chain on a fixed foot")
+
+
+def _strength(text: str) -> tuple[str, float]:
+    name, sep, value = text.rpartition("=")
+    try:
+        factor = float(value)
+    except ValueError:
+        factor = math.nan
+    if not sep or not name or not math.isfinite(factor):
+        raise argparse.ArgumentTypeError(f"{text!r}: use NAME=FACTOR, e.g. quadriceps=0.6")
+    return name, factor
+
+
+def _add_strength_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--strength", type=_strength, action="append", default=[], metavar="NAME=FACTOR",
+                   help="scale a muscle's or group's F_max, e.g. quadriceps=0.6 (repeatable)")
+
+
+def _check_folder(out: Path) -> None:
+    if not out.parent.is_dir():
+        raise InputError(f"--out {out}: its folder {str(out.parent)!r} does not exist")
