@@ -3,7 +3,7 @@
 explorer/cli/serve.py for the options), from a checkout.
 
     python launch.py [--host 127.0.0.1] [--port 8080] [--model PATH|NAME] [--exports DIR] [--trial PATH [--grf PATH]]
-                     [--lesson FILE] [--presenter] [--presenter-code CODE]
+                     [--session DIR|ZIP] [--lesson FILE] [--presenter] [--presenter-code CODE]
 """
 
 import sys

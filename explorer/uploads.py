@@ -25,10 +25,14 @@ from explorer.errors import InputError, ModelError
 from explorer.osim.model import Model
 
 MAX_BYTES = 20 * 2**20  # an .osim of the bundled kind is ~0.5 MB
-SECONDS = 30.0  # reading, meshes and one evaluation, in the child process
+SECONDS = 30.0  # reading, meshes and one evaluation, in the child process (counted once it is ready)
+START_SECONDS = 180.0  # the child's start: a fork of the preloaded forkserver (the first one imports and warms up)
 CACHE_ENTRIES = 4
 PARALLEL = 2  # child processes at once; further uploads wait for a slot (within their own time limit)
 CHECK_POSTURE = ((0.0, 90.0, -90.0, 0.0),)  # the paper's seated posture: a model must evaluate there
+# An OpenCap session .zip: the model, the trials, maybe meshes (its videos are never read: better left out).
+SESSION_MAX_BYTES = 200 * 2**20
+SESSION_SECONDS = 60.0
 
 
 @dataclass(frozen=True)
@@ -78,6 +82,7 @@ class UploadCache:
 
 
 CACHE = UploadCache()
+SESSIONS = UploadCache(2)
 _slots = threading.BoundedSemaphore(PARALLEL)
 _ctx = None
 _ctx_lock = threading.Lock()
@@ -89,7 +94,8 @@ def _context():
     with _ctx_lock:
         if _ctx is None:
             _ctx = multiprocessing.get_context("forkserver")
-            _ctx.set_forkserver_preload(["explorer.uploads"])
+            # the readers fork from a process that holds the explorer and its compiled loops already
+            _ctx.set_forkserver_preload(["explorer.uploads", "explorer.dynamics.warm"])
         return _ctx
 
 
@@ -117,8 +123,20 @@ def _stance_job(path: str, time):
     return trial.right_foot_stance(path, time)
 
 
+def _session_job(path: str):
+    """In the child: the OpenCap session .zip at `path` (checked and extracted by read_session, which removes
+    what it extracted), its model evaluated once."""
+    import explorer
+    from explorer.trials.session import read_session
+
+    s = read_session(path)
+    explorer.evaluate(s.model, CHECK_POSTURE)
+    return s
+
+
 def _child(conn, job, path: str, args):
     try:
+        conn.send(("ready",))  # the time limit counts from here: the file's own reading, not the start-up
         conn.send(("ok", job(path, *args)))
     except (ModelError, InputError) as e:
         conn.send(("refused", str(e).splitlines()[0] if str(e) else type(e).__name__))
@@ -161,6 +179,29 @@ def read_trial_upload(name: str, data: bytes, model=None, *, max_bytes: int = MA
     return run_reader(_trial_job, name, data, seconds, InputError, model)
 
 
+def read_session_upload(name: str, data: bytes, *, max_bytes: int = SESSION_MAX_BYTES, seconds: float = SESSION_SECONDS,
+                        cache: UploadCache | None = SESSIONS):
+    """An uploaded OpenCap session .zip (explorer.trials.session: entry names, sizes and inflated bytes
+    checked), read like a model upload: a Session whose model's source is "upload/<digest[:16]>/<model file>"
+    and holds its .osim bytes. Identical zips share one Session."""
+    name = _checked(name, data, max_bytes, (".zip",))
+    digest = hashlib.sha256(data).hexdigest()
+    hit = cache.get(digest) if cache is not None else None
+    if hit is not None:  # the same Session (one model, one cache entry), under this upload's name
+        return hit.session if hit.session.source == name else replace(hit.session, source=name)
+    s = run_reader(_session_job, name, data, seconds, InputError)
+    s = replace(s, source=name, model=replace(s.model, source=f"upload/{digest[:16]}/{s.model_file}"))
+    if cache is not None:
+        cache.put(SessionUpload(digest, s))
+    return s
+
+
+@dataclass(frozen=True)
+class SessionUpload:
+    digest: str
+    session: object  # explorer.trials.session.Session
+
+
 def read_stance_upload(name: str, data: bytes, time, *, max_bytes: int = MAX_BYTES, seconds: float = SECONDS):
     """(T,) bool right-foot stance at the trial's `time` from an uploaded GRF .mot/.sto."""
     name = _checked(name, data, max_bytes, (".mot", ".sto"))
@@ -191,13 +232,18 @@ def _run(job, name, data, seconds, error, args):
         proc.start()
         child.close()
         try:
-            msg = parent.recv() if parent.poll(seconds) else None
+            # a busy machine may be slow to start the reader: that is not the file's doing
+            msg = parent.recv() if parent.poll(START_SECONDS) else ("not started",)
+            if msg == ("ready",):
+                msg = parent.recv() if parent.poll(seconds) else None
         except EOFError:  # the child died (e.g. out of memory)
             msg = ("refused", "the reader stopped before finishing (file too complex?)")
         finally:
             parent.close()
         if msg is None:
             raise error(f"{name}: reading took longer than {seconds:.0f} s; refused")
+        if msg == ("not started",):
+            raise error(f"{name}: the server is too busy to start a reader (none within {START_SECONDS:.0f} s); try again")
         if msg[0] != "ok":
             why = msg[1].replace(str(path), name).replace(str(folder), "")
             raise error(why if why.startswith(name) else f"{name}: {why}")

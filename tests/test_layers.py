@@ -8,9 +8,9 @@ from tests.support import ROOT
 
 PKG = ROOT / "explorer"
 # Lowest first. A module may import its own layer and any layer before it in this list.
-LAYERS = ["errors", "jit", "osim", "paths", "dynamics", "analyses", "trials", "figures", "teaching", "uploads",
+LAYERS = ["errors", "jit", "memo", "osim", "paths", "dynamics", "analyses", "trials", "figures", "teaching", "uploads",
           "app", "cli"]
-RANK = {name: i for i, name in enumerate(LAYERS)} | {"jit": 0}  # errors and jit: the floor
+RANK = {name: i for i, name in enumerate(LAYERS)} | {"jit": 0, "memo": 0}  # errors, jit, memo: the floor
 
 
 def module_name(path: Path) -> str:
@@ -113,3 +113,9 @@ def test_the_core_never_imports_viser_or_the_gui():
 def test_the_top_level_stays_small():
     top = sorted(p.name for p in PKG.glob("*.py"))
     assert len(top) <= 10, top
+
+
+def test_modules_stay_short():
+    long = sorted((str(p.relative_to(ROOT)), n) for p in PKG.rglob("*.py")
+                  if (n := len(p.read_text().splitlines())) > 320)
+    assert long == []
