@@ -94,13 +94,18 @@ def to_csv(polls) -> str:
     return buf.getvalue()
 
 
-def shares_markdown(polls) -> str:
-    """Per question, the share of the class that picked the model's answer (for the presenter)."""
+def shares_markdown(polls, open_poll=None) -> str:
+    """Per question, the share of the class that picked the model's answer (for the presenter). The open
+    question, not yet revealed, shows neither (the presenter's screen is often the projector's)."""
     sh = shares(polls)
     if not sh:
         return "No questions asked yet."
     lines = ["| # | question | answer | right |", "|---:|---|---|---:|"]
-    for s in sh:
-        share = "no picks" if s.fraction is None else f"{s.right} of {s.picks} ({100 * s.fraction:.0f} %)"
-        lines.append(f"| {s.number} | {s.question[:60]} | {s.answer or '?'} | {share} |")
+    for p, s in zip(polls, sh):
+        if p is open_poll and p.revealed is None:
+            answer, share = "after the reveal", f"open, {s.picks} pick{'s' if s.picks != 1 else ''}"
+        else:
+            answer = s.answer or "?"
+            share = "no picks" if s.fraction is None else f"{s.right} of {s.picks} ({100 * s.fraction:.0f} %)"
+        lines.append(f"| {s.number} | {s.question[:60]} | {answer} | {share} |")
     return "\n".join(lines)

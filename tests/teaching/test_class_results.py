@@ -41,6 +41,10 @@ def test_csv_one_row_per_pick_right_and_wrong(gait2354):
     assert (sh[0].right, sh[0].picks, sh[0].fraction, sh[1].fraction) == (1, 2, 0.5, None)
     md = class_results.shares_markdown([poll, other])
     assert "| 1 | Which supports most? | vas_int_r | 1 of 2 (50 %) |" in md and "no picks" in md
+    hidden = class_results.shares_markdown([poll, other], open_poll=poll)  # open, not revealed: no answer shown
+    assert "| 1 | Which supports most? | after the reveal | open, 2 picks |" in hidden and "vas_int_r" not in hidden
+    poll.reveal()
+    assert "vas_int_r | 1 of 2 (50 %)" in class_results.shares_markdown([poll, other], open_poll=poll)
 
 
 def test_a_question_is_text_in_a_spreadsheet_never_a_formula(gait2354):

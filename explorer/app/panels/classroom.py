@@ -189,7 +189,7 @@ class ClassroomPanel:
         poll = self.hub.poll
         self.hist.content = histogram_text(poll.histogram(), pv.picks, st.followers) if presenting and poll else ""
         self.label.visible = not presenting
-        text = shares_markdown(self.hub.results(self.id)) if presenting else ""
+        text = shares_markdown(self.hub.results(self.id), self.hub.poll) if presenting else ""
         if self.results.content != text:
             self.results.content = text
 
