@@ -5,7 +5,6 @@ import csv
 import io
 
 import numpy as np
-import pytest
 
 import explorer
 from explorer.teaching import class_results
