@@ -21,6 +21,7 @@ from explorer.dynamics import sagittal_model as sagittal
 from explorer.dynamics.compiled_model import CompiledModel, as_compiled, right_side_muscles  # noqa: F401
 from explorer.dynamics.contact import Contact
 from explorer.errors import InputError
+from explorer.memo import per_instance
 from explorer.osim.model import Model
 
 
@@ -72,7 +73,17 @@ class Result:
     compiled: CompiledModel = field(repr=False)  # what computed it (the model, its skeleton and paths)
     # (points, active, wrapped points) in ground when the direct computation placed them on the way (fewer
     # than GROUPED_FROM postures), else None: drawing data (explorer.figures.muscle_paths), not physics
-    path_geometry: tuple | None = field(default=None, repr=False)
+    placed_paths: tuple | None = field(default=None, repr=False)
+
+    @property
+    def path_points(self) -> np.ndarray:
+        """(N, P, 3) every muscle's path points in ground, pivot at the origin (`path_geometry`; drawing only)."""
+        return path_geometry(self)[0]
+
+    @property
+    def path_active(self) -> np.ndarray:
+        """(N, P) bool: the path point is on the path at that posture (`path_geometry`; drawing only)."""
+        return path_geometry(self)[1]
 
     @property
     def support(self) -> np.ndarray:
@@ -83,6 +94,21 @@ class Result:
     def progression(self) -> np.ndarray:
         """(N, M) horizontal (anterior) COM acceleration per newton."""
         return self.task_potentials[:, 0]
+
+
+@per_instance
+def path_geometry(res: Result) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    """(points (N, P, 3), active (N, P), wrapped points (N, S, 3) or None): every muscle's path at each
+    posture, in ground, pivot at the origin; from the Result's body poses on first use (or as the direct
+    computation placed them) and kept on the Result. Drawing data: explorer.figures.muscle_paths draws it."""
+    if res.placed_paths is not None:
+        return res.placed_paths
+    sk, ps = res.compiled.skeleton, res.compiled.paths
+    n = len(res.coordinates)
+    poses = kinematics.Poses(res.body_transforms, np.zeros((n, 0, 3)), np.zeros((n, 0, 3)),
+                             np.zeros((len(sk.bodies), 0), bool))
+    geom = muscles.muscle_geometry(sk, ps, poses, res.coordinates, ())
+    return geom.points, geom.active, geom.wrapped_points
 
 
 def evaluate(model: Model | CompiledModel, postures, pivot: str = "B", bilateral: bool = False,
@@ -133,7 +159,7 @@ def evaluate(model: Model | CompiledModel, postures, pivot: str = "B", bilateral
         generalized_forces=r, joint_potentials=jp, task_potentials=potentials.task_potentials(jac, jp),
         com=planar.whole_body_com(pm), foot_position=planar.foot_position(pm), planar=pm, bodies=sk.bodies,
         body_transforms=transforms, path_start=ps.start, trunk=trunk, compiled=cm,
-        path_geometry=None if points is None else (points + shift3[:, None], active,
+        placed_paths=None if points is None else (points + shift3[:, None], active,
                                                    None if wrapped is None else wrapped + shift3[:, None]),
     )
     return res

@@ -1,28 +1,13 @@
 """Every muscle's path as drawn at each posture of a Result: its path points and, on a wrapping model,
 the wrap tangent points. Drawing data, not physics: the 3D view, the click band and the vector exports
-draw it; the potentials never need it. Computed from the Result's body poses on first use (or taken from
-what the direct computation placed on the way) and kept on that Result."""
+draw it; the potentials never need it. The points themselves are the Result's (evaluation.path_geometry:
+computed from its body poses on first use, or as the direct computation placed them, and kept on it)."""
 
 from __future__ import annotations
 
 import numpy as np
 
-from explorer.dynamics.evaluation import Result
-from explorer.memo import per_instance
-from explorer.paths import kinematics, muscles
-
-
-@per_instance
-def path_geometry(res: Result) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
-    """(points (N, P, 3), active (N, P), wrapped points (N, S, 3) or None), in ground, pivot at the origin."""
-    if res.path_geometry is not None:
-        return res.path_geometry
-    sk, ps = res.compiled.skeleton, res.compiled.paths
-    n = len(res.coordinates)
-    poses = kinematics.Poses(res.body_transforms, np.zeros((n, 0, 3)), np.zeros((n, 0, 3)),
-                             np.zeros((len(sk.bodies), 0), bool))
-    geom = muscles.muscle_geometry(sk, ps, poses, res.coordinates, ())
-    return geom.points, geom.active, geom.wrapped_points
+from explorer.dynamics.evaluation import Result, path_geometry
 
 
 def path_points(res: Result) -> np.ndarray:

@@ -195,7 +195,7 @@ def test_muscle_segments_of_every_muscle_at_once_and_none_across_muscles():
     from types import SimpleNamespace
 
     pts = np.arange(24, dtype=float).reshape(1, 8, 3)
-    res = SimpleNamespace(path_geometry=(pts, None, None), path_start=np.array([0, 4, 6, 7]), muscles=["a", "b", "c", "d"])
+    res = SimpleNamespace(placed_paths=(pts, None, None), path_start=np.array([0, 4, 6, 7]), muscles=["a", "b", "c", "d"])
     segs, owner = sagittal_muscles(res)
     p = pts[0].astype(np.float32)
     assert np.array_equal(owner, [0, 0, 0, 1])  # a: 0-1, 1-2, 2-3; b: 4-5; c (6) and d (7): one point each
