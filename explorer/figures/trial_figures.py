@@ -92,7 +92,7 @@ class TimeRaster:
         return img
 
 
-def figure4(trial, result, curves, marked_label: str, title: str, reps=None) -> TimeRaster:
+def potentials_over_time(trial, result, curves, marked_label: str, title: str, reps=None) -> TimeRaster:
     """Support (top) and progression (bottom) potentials over the trial's time; with `reps`
     (explorer.trials.phases.Repetitions) each rise numbered, its momentum transfer boxed and the frames where
     the chair may carry weight shaded grey."""

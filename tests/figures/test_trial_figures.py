@@ -12,8 +12,8 @@ def test_timeline_and_notes_of_the_real_trial(gait2354):
     res = explorer.evaluate(gait2354, t.postures, paths=False)
     reps = trial.repetitions(t, res)
     curves = trial_view.curve_members(trial_view.CURVE_CHOICES[0], "rect_fem_r", res.muscles, True)
-    plain = trial_view.figure4(t, res, curves, "marked", "x")
-    marked = trial_view.figure4(t, res, curves, "marked", "x", reps)
+    plain = trial_view.potentials_over_time(t, res, curves, "marked", "x")
+    marked = trial_view.potentials_over_time(t, res, curves, "marked", "x", reps)
     assert plain.image.shape == marked.image.shape == (480, 460, 3)
     assert not np.array_equal(plain.image, marked.image)  # the repetitions are drawn
     note = trial_view.repetitions_note(reps)

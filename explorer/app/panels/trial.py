@@ -17,7 +17,7 @@ from explorer import uploads
 from explorer.app import gui_images, sessions
 from explorer.app.generic_overlay import GENERIC, GenericOverlay
 from explorer.app.upload_answers import answer_uploads
-from explorer.figures.trial_figures import CURVE_CHOICES, curve_members, figure4, frame_phase, repetitions_note, spread_image
+from explorer.figures.trial_figures import CURVE_CHOICES, curve_members, frame_phase, potentials_over_time, repetitions_note, spread_image
 from explorer.trials import figure4 as fig4
 from explorer.trials import trial as trials
 
@@ -166,7 +166,7 @@ class TrialPanel:
             return
         curves = curve_members(self.curves.value, s.selected, res.muscles, s.sum_groups)
         self.reps = s.cache.shared(("repetitions", id(t), id(res)), lambda: trials.repetitions(t, res), owner=(t, res))
-        self.raster = s.cache.shared(("figure4", id(t), id(res)) + key[2:], lambda: figure4(
+        self.raster = s.cache.shared(("over time", id(t), id(res)) + key[2:], lambda: potentials_over_time(
             t, res, curves, t.marked_label or "marked", f"{t.name}: potentials over the trial", self.reps),
             owner=(t, res))
         self.raster_key = key
