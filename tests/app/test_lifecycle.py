@@ -105,6 +105,7 @@ def test_tabs_closed_during_setup_leave_no_tab(app):
     assert len(tab_threads()) <= len(before), f"threads before: {before}, after: {tab_threads()}"
 
 
+@pytest.mark.slow
 def test_memory_comes_back_after_the_class_leaves(app):
     async def run(n):
         await asyncio.gather(*(visit(app) for _ in range(n)))
@@ -140,6 +141,7 @@ async def _latencies(c, n, values):
     return out
 
 
+@pytest.mark.slow
 def test_hostile_uploads_leave_the_others_at_normal_latency(app):
     evil = _evil_osim()
 
