@@ -17,7 +17,7 @@ from pathlib import Path
 
 from explorer.analyses.quantities import QUANTITIES
 from explorer.teaching import lesson_writer, lessons
-from explorer.teaching.classroom import View
+from explorer.teaching.classroom import SharedView
 from explorer.teaching import lesson_values
 
 
@@ -116,12 +116,12 @@ class TeachingMixin:
         self._notify("draft", steps)
 
     # ------------------------------------------------------------ the classroom
-    def shared_view(self, camera=None) -> View:
+    def shared_view(self, camera=None) -> SharedView:
         """What followers mirror of this tab (camera: (position, look_at, up) from the browser)."""
-        return View((self.theta0, *self.posture), self.options, self.quantity, self.selected,
+        return SharedView((self.theta0, *self.posture), self.options, self.quantity, self.selected,
                     self.frame if self.trial is not None else None, camera, self.caption)
 
-    def mirror(self, v: View):
+    def mirror(self, v: SharedView):
         """Take the presenter's view: only what differs is set, each through the state's own setter. The one
         resulting computation runs here, on the classroom's delivery thread, not on the server's update pool:
         thirty followers never queue ahead of the presenter's own slider."""
@@ -134,7 +134,7 @@ class TeachingMixin:
         for job in deferred:
             job()
 
-    def _mirror(self, v: View):
+    def _mirror(self, v: SharedView):
         o = v.options
         if o != self.options:
             self.set_options(o.pivot, o.bilateral, o.welded_foot)

@@ -30,7 +30,7 @@ LOOPBACK = ("127.0.0.1", "::1", "localhost")
 
 
 @dataclass(frozen=True)
-class View:
+class SharedView:
     """What a follower mirrors: the presenter's posture, options, quantity, selected muscle, trial frame
     and camera (plus the lesson caption on screen, if any)."""
 
@@ -56,13 +56,13 @@ class Status:
 
 @dataclass
 class _Member:
-    on_view: Callable[[View], None]
+    on_view: Callable[[SharedView], None]
     on_status: Callable[[Status], None]
     address: str = ""
     label: str = ""  # the anonymous label this tab chose (the class's results name students by it only)
     following: bool = False
     bad_codes: int = 0
-    pending_view: View | None = None
+    pending_view: SharedView | None = None
     pending_status: Status | None = None
     draining: bool = False
     delivered: int = field(default=0)
@@ -82,14 +82,14 @@ class Classroom:
         self.presenter_from_loopback = presenter_from_loopback
         self._members: dict[object, _Member] = {}
         self._presenter = None
-        self._view: View | None = None
+        self._view: SharedView | None = None
         self._poll = None
         self._asked: list = []  # every poll of the present presenter's session (its results), gone with it
         self._lock = threading.RLock()
         self._pool = ThreadPoolExecutor(workers, thread_name_prefix="classroom") if workers else None
 
     # ------------------------------------------------------------ membership
-    def join(self, client, on_view: Callable[[View], None], on_status: Callable[[Status], None], address: str = "",
+    def join(self, client, on_view: Callable[[SharedView], None], on_status: Callable[[Status], None], address: str = "",
              label: str = ""):
         with self._lock:
             self._members[client] = _Member(on_view, on_status, address or "", clean_label(label))
@@ -184,7 +184,7 @@ class Classroom:
             return sum(m.following for c, m in self._members.items() if c != self._presenter)
 
     # ------------------------------------------------------------ the presenter's view
-    def publish(self, client, view: View) -> bool:
+    def publish(self, client, view: SharedView) -> bool:
         """The presenter's view changed. Cheap: stores it and posts it to the followers' mailboxes."""
         with self._lock:
             if not self.is_presenter(client):
@@ -196,7 +196,7 @@ class Classroom:
         return True
 
     @property
-    def view(self) -> View | None:
+    def view(self) -> SharedView | None:
         return self._view
 
     # ------------------------------------------------------------ predict, then reveal
@@ -237,7 +237,7 @@ class Classroom:
             for c, m in self._members.items():
                 self._post(c, m, status=self.status(c))
 
-    def _post(self, client, m: _Member, view: View | None = None, status: Status | None = None):
+    def _post(self, client, m: _Member, view: SharedView | None = None, status: Status | None = None):
         """Leave the latest view/status in a member's mailbox; start draining it unless already draining."""
         if view is not None:
             m.pending_view = view

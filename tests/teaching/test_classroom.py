@@ -7,7 +7,7 @@ import time
 import pytest
 
 from explorer import Options
-from explorer.teaching.classroom import CODE_ALPHABET, CODE_LENGTH, MAX_CODE_ATTEMPTS, Classroom, View, new_code
+from explorer.teaching.classroom import CODE_ALPHABET, CODE_LENGTH, MAX_CODE_ATTEMPTS, Classroom, SharedView, new_code
 from explorer.teaching.predict_reveal import Poll
 
 
@@ -40,7 +40,7 @@ def presenting(followers=("student",), code="ABC234"):
 
 
 def view(t1, **kw):
-    return View(posture=(0.0, t1, 90.0, -90.0, 0.0), **kw)
+    return SharedView(posture=(0.0, t1, 90.0, -90.0, 0.0), **kw)
 
 
 def test_code_is_short_and_random():

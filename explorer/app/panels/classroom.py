@@ -7,7 +7,7 @@ presenter's view to a follower's state through the state's methods."""
 from __future__ import annotations
 
 from explorer.teaching.predict_reveal import ANSWERS, Poll
-from explorer.teaching.classroom import View
+from explorer.teaching.classroom import SharedView
 from explorer.analyses.quantities import QUANTITIES
 from explorer.teaching.class_results import new_label, shares_markdown, to_csv
 
@@ -151,10 +151,10 @@ class ClassroomPanel:
         self.client.send_file_download("class-results.csv", to_csv(polls).encode("utf-8"), save_immediately=True)
 
     # ------------------------------------------------------------ follower (the hub's delivery thread)
-    def _on_view(self, v: View):
+    def _on_view(self, v: SharedView):
         self.report.guard("Following the presenter", self._apply, v)
 
-    def _apply(self, v: View):
+    def _apply(self, v: SharedView):
         self.state.mirror(v)
         if v.camera is not None:
             pos, look, up = v.camera
