@@ -21,7 +21,6 @@ from explorer.dynamics.posture import OPENSIM_COLUMNS
 DIGITS = 4
 _SUP = str.maketrans("-0123456789", "\u207b\u2070\u00b9\u00b2\u00b3\u2074\u2075\u2076\u2077\u2078\u2079")
 _THETAS = ("θ0", "θ1", "θ2", "θ3")
-_THETAS_TEX = (r"\theta_0", r"\theta_1", r"\theta_2", r"\theta_3")
 
 
 @dataclass(frozen=True)
@@ -52,7 +51,7 @@ def explain(res, muscle: str, i: int = 0) -> Explanation:
     m = res.muscles.index(muscle)
     o = res.options
     free = res.planar.free_joints
-    th, th_tex = tuple(_THETAS[j] for j in free), tuple(_THETAS_TEX[j] for j in free)
+    th = tuple(_THETAS[j] for j in free)
     p = res.postures[i]
     heading = (f"{muscle} at θ0..θ3 = ({', '.join(f'{v:g}' for v in p[:4])})°, pelvic tilt {p[4]:g}°; "
                f"pivot {o.pivot}{', bilateral' if o.bilateral else ''}{', welded foot' if o.welded_foot else ''}")

@@ -119,7 +119,7 @@ def run(args) -> None:
     for path in trials:
         if path.exists():
             t = tr.read_trial(path)
-            ms, cpu = _median_ms(lambda: evaluate(model, t.postures), 20)
+            ms, cpu = _median_ms(lambda: evaluate(model, t.postures), 20)  # noqa: B023 (called here)
             print(f"  whole trial {path.name} ({len(t.time)} frames):".ljust(59) + f"{ms:8.2f} ms ({cpu:.2f})")
     try:
         import opensim  # noqa: F401

@@ -215,7 +215,7 @@ class _Reader(MuscleReading):
                     self.floats(fr, "orientation", where, 3, "0 0 0"),
                 )
 
-            def frame(sock):
+            def frame(sock, j=j, where=where, frames=frames):  # this joint's, bound now
                 ref = self.text(j, sock, where)
                 key = ref.rsplit("/", 1)[-1]
                 if key in frames:

@@ -126,7 +126,7 @@ def plot(fig4: Figure4, title: str = "", size=(5.0, 5.0), dpi: int = 100, overla
         if contact.any():
             hi = x[np.flatnonzero(contact)[-1]]
             ax.axvspan(x[0], hi, color="#999", alpha=0.18, lw=0, label="chair contact (before seat-off)")
-        for rec, f, style in layers:
+        for _rec, f, style in layers:
             for c, label in enumerate(f.labels):
                 m, s = f.mean[q, c] * 1e3, f.sd[q, c] * 1e3
                 color = COLORS[c % len(COLORS)]
