@@ -152,7 +152,8 @@ def check_placeholders(caption: str, where: str, n_steps: int | None = None):
         if f not in FIELDS:
             raise LessonError(f"{where}: placeholder {{{f}}}: unknown field (use {', '.join(FIELDS)})")
         if (muscle == "") != (f == "foot_position"):
-            raise LessonError(f"{where}: placeholder {{{f}}}: " + ("takes no muscle" if muscle else "needs a muscle, e.g. {" + f + ":soleus_r}"))
+            why = "takes no muscle" if muscle else "needs a muscle, e.g. {" + f + ":soleus_r}"
+            raise LessonError(f"{where}: placeholder {{{f}}}: " + why)
         if at and n_steps is not None and not 1 <= int(at) <= n_steps:
             raise LessonError(f"{where}: placeholder @{at}: there are steps 1..{n_steps}")
 

@@ -42,7 +42,8 @@ def test_lever_effects_are_the_evaluated_supports(gait2354):
     p = random_postures(5, seed=4)
     eff = levers.lever_effects(gait2354, p)
     assert eff.labels == list(levers.LEVER_LABELS)
-    assert eff.members[0] == ["glut_max1_r", "glut_max2_r", "glut_max3_r"] and eff.members[3] == ["med_gas_r"]  # gait2354 has one gastrocnemius
+    # gait2354 has one gastrocnemius
+    assert eff.members[0] == ["glut_max1_r", "glut_max2_r", "glut_max3_r"] and eff.members[3] == ["med_gas_r"]
     r = explorer.evaluate(gait2354, levers.feet_posterior(gait2354, p))
     gmax = r.support[:, [r.muscles.index(m) for m in eff.members[0]]].mean(1)
     np.testing.assert_allclose(eff.feet[:, 0], gmax, rtol=1e-12)

@@ -1,5 +1,5 @@
-"""explorer/app/viser_door.py: the version check, the door being the only one; a scene change sent the fast way is the very message viser's own setter sends, and
-the handle reads back what the browser was sent."""
+"""explorer/app/viser_door.py: the version check, the door being the only one; a scene change sent the fast
+way is the very message viser's own setter sends, and the handle reads back what the browser was sent."""
 
 
 import numpy as np

@@ -144,7 +144,8 @@ def test_many_clients_each_keep_their_posture(tmp_path):
                     f"(n={len(ms)})")
 
         print(f"\n{K} tabs ({VIEWPORT['width']}x{VIEWPORT['height']}), all connected in {out['connected_s']:.1f} s, "
-              f"whole test {elapsed:.1f} s (budget {budget:.0f} s: load factor {factor:.1f})\n  server-side update (evaluate + scene + live text), slider moves with "
+              f"whole test {elapsed:.1f} s (budget {budget:.0f} s: load factor {factor:.1f})\n"
+              "  server-side update (evaluate + scene + live text), slider moves with "
               f"{K} tabs open: {stats(moves)}\n  while connecting: {stats([t * 1e3 for t in timing[:out['mark']]])}")
     finally:
         logging.getLogger("explorer.app").removeHandler(errors)
