@@ -11,37 +11,38 @@ PLANE_Z = 0.2  # the 4-link model is drawn in this sagittal plane, in front of t
 CAMERA_FOV = np.radians(40.0)
 
 
-def decimate(vertices, faces, cell):
-    """Vertex-clustering simplification (display only): vertices snapped to a `cell`-metre grid are merged,
-    collapsed triangles dropped. Software WebGL draws the big torso mesh several times faster."""
-    key = np.floor(vertices / cell).astype(np.int64)
-    _, first, inv = np.unique(key, axis=0, return_index=True, return_inverse=True)
-    inv = inv.reshape(-1)
-    sums = np.zeros((len(first), 3))
-    np.add.at(sums, inv, vertices)
-    verts = sums / np.bincount(inv)[:, None]
-    f = inv[faces]
-    keep = (f[:, 0] != f[:, 1]) & (f[:, 1] != f[:, 2]) & (f[:, 0] != f[:, 2])
-    f = np.unique(np.sort(f[keep], axis=1), axis=0, return_index=True)[1]
-    return verts, inv[faces][keep][np.sort(f)]
+# Software WebGL (SwiftShader, what a lab PC without a GPU draws with) pays per triangle drawn: the bones,
+# see-through and double-sided, are drawn twice per frame, and were most of the frame at 16k triangles.
+DISPLAY_KEEP = 0.1  # share of each mesh's triangles kept for display (quadric simplification) ...
+DISPLAY_MIN_FACES = 120  # ... but never fewer than this (small bones keep their shape)
 
 
-DECIMATE_ABOVE = 2500  # vertices
-DECIMATE_CELL = 0.012  # m
+def simplify(vertices, faces, keep=DISPLAY_KEEP, min_faces=DISPLAY_MIN_FACES):
+    """Quadric edge-collapse simplification for display (fast-simplification): about `keep` of the
+    triangles, at least `min_faces`; a mesh already that small is returned as it is."""
+    faces = np.asarray(faces)
+    target = max(int(min_faces), int(round(keep * len(faces))))
+    if len(faces) <= target:
+        return vertices, faces
+    import fast_simplification
+
+    v, f = fast_simplification.simplify(np.asarray(vertices, np.float64), faces.astype(np.int32),
+                                        target_reduction=1.0 - target / len(faces))
+    if len(f) == 0:  # degenerate input: drawn as it is rather than not at all
+        return vertices, faces
+    return v, f
 
 
 def merged_body_meshes(model, body):
-    """All meshes of one body as one (vertices, faces) pair, body frame; None if it has none. Large meshes
-    are simplified for display (the core's meshes are untouched). A mesh that cannot be read (missing, or
-    refused: see explorer.osim.meshes) is left out; the others are still drawn."""
+    """All meshes of one body as one (vertices, faces) pair, body frame; None if it has none. Each mesh is
+    simplified for display (`simplify`; the core's meshes are untouched). A mesh that cannot be read
+    (missing, or refused: see explorer.osim.meshes) is left out; the others are still drawn."""
     ms = body_meshes(model, body, notes=[])
     if not ms:
         return None
     verts, faces, off = [], [], 0
     for m in ms:
-        v, f = m.vertices, m.faces
-        if len(v) > DECIMATE_ABOVE:
-            v, f = decimate(v, f, DECIMATE_CELL)
+        v, f = simplify(m.vertices, m.faces)
         verts.append(v)
         faces.append(f + off)
         off += len(v)
@@ -156,8 +157,9 @@ def nearest_segment(segs, origin, direction):
 
 
 def unit_sphere():
-    """A unit icosphere (three subdivisions, as the body COM was drawn): (V, 3) float32, (F, 3) uint32."""
+    """A unit icosphere of two subdivisions (320 triangles: nine markers of 1,280 each, three subdivisions,
+    cost software WebGL as much as the torso): (V, 3) float32, (F, 3) uint32."""
     import trimesh
 
-    m = trimesh.creation.icosphere(subdivisions=3, radius=1.0)
+    m = trimesh.creation.icosphere(subdivisions=2, radius=1.0)
     return np.asarray(m.vertices, np.float32), np.asarray(m.faces, np.uint32)

@@ -1,0 +1,45 @@
+"""Display geometry: bone meshes simplified for software WebGL keep their shape; the marker sphere."""
+
+from __future__ import annotations
+
+import numpy as np
+
+import explorer
+from explorer.app.view_geometry import DISPLAY_MIN_FACES, merged_body_meshes, simplify, unit_sphere
+from explorer.osim.meshes import body_meshes
+
+
+def _box(v):
+    v = np.asarray(v)
+    return v.min(0), v.max(0)
+
+
+def test_bones_simplified_to_a_tenth_keep_their_extent():
+    model = explorer.load_model()
+    total_raw = total = 0
+    for body in ("pelvis", "femur_r", "torso", "tibia_r", "calcn_r"):
+        raw = body_meshes(model, body, notes=[])
+        v, f = merged_body_meshes(model, body)
+        n_raw = sum(len(m.faces) for m in raw)
+        total_raw, total = total_raw + n_raw, total + len(f)
+        assert len(f) <= max(len(raw) * DISPLAY_MIN_FACES, 0.12 * n_raw)
+        assert f.min() >= 0 and f.max() < len(v) and v.dtype == np.float32 and f.dtype == np.uint32
+        lo, hi = _box(np.concatenate([m.vertices for m in raw]))
+        slo, shi = _box(v)
+        assert np.abs(slo - lo).max() < 0.01 and np.abs(shi - hi).max() < 0.01, body  # within 1 cm
+    assert total < 0.2 * total_raw
+
+
+def test_simplify_leaves_small_meshes_alone_and_reduces_large_ones():
+    s = unit_sphere()  # 320 faces
+    v, f = simplify(*s, keep=0.1, min_faces=400)
+    assert v is s[0] and f is s[1]
+    v, f = simplify(*s, keep=0.25, min_faces=10)
+    assert 60 <= len(f) <= 90
+    r = np.linalg.norm(v, axis=1)
+    assert 0.9 < r.min() and r.max() < 1.1  # still a unit sphere, not a collapsed blob
+
+
+def test_marker_sphere_is_light():
+    v, f = unit_sphere()
+    assert len(f) == 320 and np.allclose(np.linalg.norm(v, axis=1), 1.0, atol=1e-6)
