@@ -43,16 +43,22 @@ class Reporter:
             return None
 
 
+PACE_S = 1.0  # while the posture keeps moving, a side-panel figure or table is redrawn at most this often
+
+
 class Latest:
     """Run `fn(*args)` for the newest request only, `delay` seconds after the last one (a burst of slider
-    moves redraws a figure once). One worker thread per burst; calls never overlap."""
+    moves redraws a figure once), and at most once per `pace` seconds (moves slower than `delay` apart
+    would otherwise redraw after every move: each redraw is images and tables the browser re-renders
+    while it draws the 3D view). One worker thread per burst; calls never overlap."""
 
-    def __init__(self, fn, delay: float, report, what: str, alive=None):
-        self.fn, self.delay, self.report, self.what = fn, delay, report, what
+    def __init__(self, fn, delay: float, report, what: str, alive=None, pace: float = PACE_S):
+        self.fn, self.delay, self.report, self.what, self.pace = fn, delay, report, what, pace
         self.alive = alive or (lambda: True)  # False once the tab is gone: pending redraws are dropped
         self._lock = threading.Lock()
         self._args = None
         self._at = 0.0
+        self._ran = -float("inf")  # when the last call started (monotonic)
         self._busy = False
 
     def request(self, *args):
@@ -66,7 +72,7 @@ class Latest:
     def _work(self):
         while True:
             with self._lock:
-                wait = self._at - time.monotonic()
+                wait = max(self._at, self._ran + self.pace) - time.monotonic()
                 if wait <= 0 and self._args is None:
                     self._busy = False
                     return
@@ -79,6 +85,7 @@ class Latest:
                         args, self._args = self._args, None
                     if args is None or not self.alive():
                         continue
+                    self._ran = time.monotonic()
                     try:
                         self.fn(*args)
                     except Exception as e:  # noqa: BLE001

@@ -1,0 +1,38 @@
+"""Latest: the newest request only, after a burst settles, and paced while requests keep coming."""
+
+from __future__ import annotations
+
+import threading
+import time
+
+from explorer.app.jobs import Latest
+
+
+def _run(pace, interval, duration, delay=0.02):
+    calls, done = [], threading.Event()
+    job = Latest(lambda k: (calls.append((time.monotonic(), k)), done.set()), delay, lambda *_: None, "test",
+                 pace=pace)
+    end, k = time.monotonic() + duration, 0
+    while time.monotonic() < end:
+        k += 1
+        job.request(k)
+        time.sleep(interval)
+    last = k
+    deadline = time.monotonic() + 5
+    while time.monotonic() < deadline and (not calls or calls[-1][1] != last):
+        time.sleep(0.01)
+    return calls, last
+
+
+def test_moves_slower_than_the_delay_are_paced():
+    calls, last = _run(pace=0.4, interval=0.05, duration=1.2)
+    assert calls[-1][1] == last  # the final state is always drawn
+    assert 2 <= len(calls) <= 5  # ~1.2 s / 0.4 s, not one per move (24 moves)
+    gaps = [b[0] - a[0] for a, b in zip(calls, calls[1:])]
+    assert min(gaps) >= 0.4 - 0.02
+
+
+def test_without_pace_every_settled_move_is_drawn():
+    calls, last = _run(pace=0.0, interval=0.08, duration=0.8)
+    assert calls[-1][1] == last
+    assert len(calls) >= 6  # each move settles (80 ms apart, delay 20 ms): drawn after each
