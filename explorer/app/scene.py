@@ -24,7 +24,9 @@ PICK_WIDTH = 0.03  # m: the invisible clickable band along each muscle line
 PICK_TOLERANCE = 0.03  # m: a click farther than this from every muscle line selects nothing
 
 BONE_COLOR = (226, 214, 190)
-BONE_OPACITY = 0.55
+# One see-through layer: front faces only (a double-sided transparent mesh is drawn in two passes, back
+# faces then front, and software WebGL pays per triangle drawn), as opaque as the two layers of 0.55 were.
+BONE_OPACITY = 0.7
 LINK_COLOR = (40, 40, 40)
 JOINT_COLOR = (250, 250, 250)
 COM_COLOR = (20, 160, 60)
@@ -155,12 +157,12 @@ class Scene:
             if m is None:
                 continue
             self.bones[b] = self.client.scene.add_mesh_simple(
-                f"/bones/{b}", m[0], m[1], color=BONE_COLOR, opacity=BONE_OPACITY, flat_shading=False, side="double",
+                f"/bones/{b}", m[0], m[1], color=BONE_COLOR, opacity=BONE_OPACITY, flat_shading=False, side="front",
                 cast_shadow=False, receive_shadow=False)
 
     def set_bones_opaque(self, on: bool):
-        """Opaque bones: software WebGL draws a transparent double-sided mesh in two sorted passes
-        (measured: 45 % less browser GPU time per idle frame opaque), but they hide muscles behind them."""
+        """Opaque bones: no blending and no back-to-front sorting (software WebGL draws them a little
+        faster), but they hide the muscles behind them."""
         for h in self.bones.values():
             self._set(h, "opacity", None if on else BONE_OPACITY)
 

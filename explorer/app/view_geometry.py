@@ -157,9 +157,9 @@ def nearest_segment(segs, origin, direction):
 
 
 def unit_sphere():
-    """A unit icosphere of two subdivisions (320 triangles: nine markers of 1,280 each, three subdivisions,
-    cost software WebGL as much as the torso): (V, 3) float32, (F, 3) uint32."""
+    """A unit icosphere of one subdivision (80 triangles, round at the markers' ~10 px; nine markers of
+    1,280 triangles each cost software WebGL as much as the torso): (V, 3) float32, (F, 3) uint32."""
     import trimesh
 
-    m = trimesh.creation.icosphere(subdivisions=2, radius=1.0)
+    m = trimesh.creation.icosphere(subdivisions=1, radius=1.0)
     return np.asarray(m.vertices, np.float32), np.asarray(m.faces, np.uint32)

@@ -31,7 +31,10 @@ def test_bones_simplified_to_a_tenth_keep_their_extent():
 
 
 def test_simplify_leaves_small_meshes_alone_and_reduces_large_ones():
-    s = unit_sphere()  # 320 faces
+    import trimesh
+
+    m = trimesh.creation.icosphere(subdivisions=2, radius=1.0)
+    s = (np.asarray(m.vertices, np.float32), np.asarray(m.faces, np.uint32))  # 320 faces
     v, f = simplify(*s, keep=0.1, min_faces=400)
     assert v is s[0] and f is s[1]
     v, f = simplify(*s, keep=0.25, min_faces=10)
@@ -42,4 +45,4 @@ def test_simplify_leaves_small_meshes_alone_and_reduces_large_ones():
 
 def test_marker_sphere_is_light():
     v, f = unit_sphere()
-    assert len(f) == 320 and np.allclose(np.linalg.norm(v, axis=1), 1.0, atol=1e-6)
+    assert len(f) == 80 and np.allclose(np.linalg.norm(v, axis=1), 1.0, atol=1e-6)
