@@ -94,7 +94,9 @@ def test_identical_uploads_share_one_result(tmpdir_watch):
     data = osim_bytes()
     first = read_model_upload("a.osim", data, cache=cache)
     again = [read_model_upload(f"copy{k}.osim", data, cache=cache) for k in range(5)]
-    assert all(u is first for u in again)
+    assert all(u.model is first.model and u.meshes is first.meshes for u in again)  # read once, shared
+    assert [u.name for u in again] == [f"copy{k}.osim" for k in range(5)]  # each under the name it was given
+    assert read_model_upload("a.osim", data, cache=cache) is first
     assert len(cache) == 1
 
 
@@ -128,13 +130,14 @@ def test_trial_and_stance_uploads(tmpdir_watch):
         read_trial_upload("x.txt", b"")
 
 
+@pytest.mark.opensim
 def test_uploaded_model_can_be_3d_checked_and_leaves_no_file(tmpdir_watch, gait2354):
     """The upload's file is gone once read; the 3D check writes the kept bytes out just for OpenSim to read."""
     from dataclasses import replace
 
     from explorer.analyses import check3d as opensim3d
 
-    from .conftest import opensim_or_skip
+    from tests.support import opensim_or_skip
 
     opensim_or_skip()
     data = osim_bytes()
@@ -154,3 +157,46 @@ def test_uploaded_model_can_be_3d_checked_and_leaves_no_file(tmpdir_watch, gait2
     assert np.allclose(t.postures, trials.read_trial(ik, gait2354).postures)
     with pytest.raises(explorer.InputError, match="mine: its .osim file is not available"):
         opensim3d.check(replace(up.model, name="mine", osim_bytes=None), posture)
+
+
+def _session_zip(extra=()) -> bytes:
+    """The example session zipped as OpenCap does (one top folder)."""
+    import io
+    import zipfile
+
+    from explorer.trials.session import EXAMPLE_SESSION
+
+    buf = io.BytesIO()
+    with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED) as z:
+        for p in sorted(EXAMPLE_SESSION.rglob("*")):
+            if p.is_file():
+                z.write(p, f"OpenCapData_x/{p.relative_to(EXAMPLE_SESSION).as_posix()}")
+        for name, data in extra:
+            z.writestr(name, data)
+    return buf.getvalue()
+
+
+def test_session_uploads(tmpdir_watch):
+    """A session .zip is read in a child process like a model (nothing left behind), its model named by the
+    upload; identical zips share one Session; a hostile zip or another kind of file is refused in one line."""
+    from explorer.uploads import read_session_upload
+
+    data = _session_zip()
+    cache = UploadCache(2)
+    s = read_session_upload("download.zip", data, cache=cache)
+    assert s.name == "OpenCapData_x" and s.source == "download.zip" and s.trial_files == ("squats1.mot", "STS1.mot")
+    digest = __import__("hashlib").sha256(data).hexdigest()
+    assert s.model.source == f"upload/{digest[:16]}/LaiUhlrich2022_scaled.osim"
+    from explorer.trials.session import EXAMPLE_SESSION
+
+    own = (EXAMPLE_SESSION / "OpenSimData" / "Model" / "LaiUhlrich2022_scaled.osim").read_bytes()
+    assert s.model.osim_bytes == own and [len(t.time) for t in s.trials] == [1346, 1328]
+    assert read_session_upload("download.zip", data, cache=cache) is s
+    again = read_session_upload("again.zip", data, cache=cache)
+    assert again.source == "again.zip" and again.model is s.model and again.trials is s.trials
+    with pytest.raises(explorer.InputError, match="^evil.zip: entry '../../x' points outside the session folder; refused$"):
+        read_session_upload("evil.zip", _session_zip([("../../x", b"x")]), cache=None)
+    with pytest.raises(explorer.InputError, match="s.osim: not a .zip file"):
+        read_session_upload("s.osim", data, cache=None)
+    with pytest.raises(explorer.InputError, match="over the 0 MB upload limit"):
+        read_session_upload("big.zip", data, max_bytes=1000, cache=None)

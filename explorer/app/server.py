@@ -14,7 +14,7 @@ import viser
 import explorer
 from explorer.teaching.classroom import Classroom
 
-from explorer.app import memory, validation
+from explorer.app import memory, validation, viser_door
 from explorer.app.cache import Caches
 from explorer.app.tab import Tab
 
@@ -56,9 +56,10 @@ def _check_port(host: str, port: int):
 
 class App:
     def __init__(self, model, host="127.0.0.1", port=8080, exports_dir="exports", prewarm=True, trial=None,
-                 grf=None, lesson=None, presenter=False, code=None):
+                 grf=None, lesson=None, presenter=False, code=None, session=None):
         self.model = model
         self.trial, self.grf = trial, grf  # --trial / --grf: each tab's initial trial (default: the real motion-capture one)
+        self.session = session  # --session: an OpenCap session (its model is `model`) opened in every tab
         self.caches = Caches(model)
         self.exports_dir = Path(exports_dir)
         self.tabs: dict[int, Tab] = {}
@@ -71,6 +72,7 @@ class App:
         self.classroom = Classroom(code, presenter_from_loopback=presenter)  # its code is printed at start
         self.timing: list[float] = []
         self._pool = ThreadPoolExecutor(UPDATE_WORKERS, thread_name_prefix="update")
+        viser_door.check_version()  # before anything else: viser outside the tested range is refused by name
         _check_port(host, port)
         self.server = viser.ViserServer(host=host, port=port, label="STS explorer", verbose=False)
         if self.server.get_port() != port:
@@ -109,7 +111,7 @@ class App:
             self._building += 1
         try:
             tab = Tab(client, self.caches, self.model, self.exports_dir, self._pool.submit, self.timing, self.trial,
-                      self.grf, self.classroom, self.lesson, self._address(cid))
+                      self.grf, self.classroom, self.lesson, self._address(cid), session=self.session)
         except Exception as e:  # noqa: BLE001
             with self._tabs_lock:
                 self._building -= 1
@@ -152,10 +154,7 @@ class App:
 
     def _address(self, client_id) -> str:
         """The tab's remote IP (for --presenter: the first tab from 127.0.0.1); '' when viser does not say."""
-        try:
-            return str(self.server._websock_server._live_connections[client_id].remote_address[0])
-        except (AttributeError, KeyError, IndexError, TypeError):
-            return ""
+        return viser_door.remote_address(self.server, client_id)
 
     def stop(self):
         self.classroom.close()

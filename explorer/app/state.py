@@ -30,6 +30,7 @@ from explorer.analyses.groups import GROUPS, model_muscle
 from explorer.analyses.quantities import QUANTITIES, Quantity
 
 from explorer.figures.colors import symmetric_limit
+from explorer.app.state_session import SessionMixin
 from explorer.app.state_teaching import TeachingMixin
 
 log = logging.getLogger("explorer.app")
@@ -45,7 +46,7 @@ PRESETS = {
 DEFAULT = PRESETS["Initial (paper)"]
 DEFAULT_QUANTITY = "Support potential"
 EVENTS = ("view", "posture", "model", "options", "grid", "trial", "frame", "strength", "quantity", "selected",
-          "display", "lesson", "caption", "hidden")
+          "display", "lesson", "caption", "hidden", "session", "draft", "camera")
 
 
 @dataclass(frozen=True)
@@ -71,7 +72,7 @@ def thread_runner(fn):
     threading.Thread(target=fn, daemon=True).start()
 
 
-class TabState(TeachingMixin):
+class TabState(TeachingMixin, SessionMixin):
     def __init__(self, caches, model, run=thread_runner, timing: list | None = None, report=None,
                  load_grid=True):
         self.caches = caches

@@ -20,6 +20,7 @@ from explorer.app.panels.export import ExportPanel
 from explorer.app.panels.grid_views import GridViewsPanel
 from explorer.app.panels.how_computed import HowComputedPanel
 from explorer.app.panels.joint_accelerations import JointAccelerationsPanel
+from explorer.app.panels.lesson_writer import LessonWriterPanel
 from explorer.app.panels.lessons import LessonsPanel
 from explorer.app.panels.model import ModelPanel
 from explorer.app.panels.posture import PosturePanel
@@ -36,16 +37,18 @@ TITLE = "**Sit-to-stand IAA explorer** \u2014 4-link model (Schloemer & Siston)"
 
 class Tab:
     def __init__(self, client, caches, model, exports_dir, run, timing=None, trial=None, grf=None, hub=None,
-                 lesson=None, address=""):
+                 lesson=None, address="", session=None):
         self.client = client
         self.report = Reporter(client)
         client.scene.configure_default_lights(True, cast_shadow=False)  # shadows: most of a software-GL frame
         client.scene.configure_environment_map(None)
         browser.install(client)
         self.state = s = TabState(caches, model, run=run, timing=timing, report=self.report)
+        if session is not None:  # --session: the panels list its trials and name its model
+            s.load_session(session)
         res = s.view.result
         self.scene = Scene(client, meshes_for(s.cache, res.bodies), len(sagittal_muscles(res)[0]))
-        s.subscribe("model", self._on_model)  # before the panels: they draw on the new scene nodes
+        s.subscribe("model", self._on_model)  # the camera framing (the 3D view panel rebuilds the scene)
         s.subscribe("view", lambda _: BUDGET.moving(id(s)))  # the redraw budget paces while many tabs move
         gui = client.gui
         gui.configure_theme(control_width="large", show_share_button=False)
@@ -63,7 +66,10 @@ class Tab:
                        ExportPanel(gui, s, r, client, exports_dir),
                        JointAccelerationsPanel(gui, s, r, self.scene)]
         how = HowComputedPanel(gui, s, r, client)
-        self.panels += [how, LessonsPanel(gui, s, r, caption)]
+        lessons = LessonsPanel(gui, s, r, caption, client)
+        with lessons.folder:
+            writer = LessonWriterPanel(gui, s, r, client)
+        self.panels += [how, lessons, writer]
         self.classroom = classroom
         if lesson is not None:
             r.guard("Lesson", s.load_lesson, lesson)
@@ -91,9 +97,8 @@ class Tab:
         self.scene.frame(lo, hi)
 
     def _on_model(self, _model):
-        s = self.state
-        res = s.evaluate_many([[s.theta0, *s.posture]], paths=True)
-        self.scene.set_model(meshes_for(s.cache, res.bodies), len(sagittal_muscles(res)[0]))
+        # the scene's nodes are rebuilt by the 3D view panel, on the thread that draws the views (a rebuild
+        # here, on the thread that changed the model, raced them)
         self.report.guard("Camera framing", self.frame)
 
     def close(self):

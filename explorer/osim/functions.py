@@ -7,15 +7,13 @@ clamp coordinates, and Table 1 reaches beyond some of their ranges.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
-# OpenSim's SimmSpline guards its divided differences with this (SimmMacros.h).
-_TINY = 1.0e-5
-
-
 from explorer.errors import ModelError
+from explorer.osim.splines import (  # noqa: F401  (the splines are functions of this module too)
+    GCVSpline, NaturalCubicSpline, SimmSpline, _check_knots, _CubicPieces, gcv_spline, natural_cubic_spline, simm_spline)
 
 
 @dataclass(frozen=True)
@@ -45,120 +43,6 @@ class LinearFunction:
         return np.full(np.shape(x), self.slope, dtype=float)
 
     is_constant = False
-
-
-def _check_knots(kind: str, x: np.ndarray, y: np.ndarray, minimum: int) -> None:
-    if x.ndim != 1 or x.shape != y.shape:
-        raise ModelError(f"{kind}: x and y must be 1-D of equal length, got {x.shape} and {y.shape}")
-    if len(x) < minimum:
-        raise ModelError(f"{kind}: needs at least {minimum} points, got {len(x)}")
-    if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))):
-        raise ModelError(f"{kind}: non-finite knot values")
-    if np.any(np.diff(x) <= 0):
-        raise ModelError(f"{kind}: x values must be strictly increasing")
-
-
-@dataclass(frozen=True)
-class _CubicPieces:
-    """A piecewise cubic y = y_i + b_i dx + c_i dx^2 + d_i dx^3 on [x_i, x_i+1]."""
-
-    x: np.ndarray
-    y: np.ndarray
-    b: np.ndarray = field(repr=False)
-    c: np.ndarray = field(repr=False)
-    d: np.ndarray = field(repr=False)
-
-    def _interval(self, x):
-        x = np.asarray(x, dtype=float)
-        i = np.minimum(np.maximum(np.searchsorted(self.x, x, side="right") - 1, 0), len(self.x) - 2)
-        return x, i, x - self.x[i]
-
-    def _outside(self, x):
-        return (x < self.x[0]) | (x > self.x[-1])
-
-    def __call__(self, x):
-        x, i, dx = self._interval(x)
-        value = self.y[i] + dx * (self.b[i] + dx * (self.c[i] + dx * self.d[i]))
-        out = self._outside(x)
-        if out.any():  # outside the knots OpenSim extrapolates along the end slope
-            lo = self.y[0] + (x - self.x[0]) * self.b[0]
-            hi = self.y[-1] + (x - self.x[-1]) * self.b[-1]
-            value = np.where(x < self.x[0], lo, np.where(x > self.x[-1], hi, value))
-        return value
-
-    def derivative(self, x):
-        x, i, dx = self._interval(x)
-        slope = self.b[i] + dx * (2.0 * self.c[i] + 3.0 * dx * self.d[i])
-        if self._outside(x).any():
-            slope = np.where(x < self.x[0], self.b[0], np.where(x > self.x[-1], self.b[-1], slope))
-        return slope
-
-    is_constant = False
-
-
-def simm_spline(x, y) -> "SimmSpline":
-    """OpenSim's SimmSpline: a cubic spline whose end third derivatives come from divided
-    differences (Forsythe, Malcolm & Moler), linear with the end slope outside the knots."""
-    x = np.asarray(x, dtype=float)
-    y = np.asarray(y, dtype=float)
-    _check_knots("SimmSpline", x, y, 2)
-    n = len(x)
-    if n == 2:
-        slope = (y[1] - y[0]) / max(_TINY, x[1] - x[0])
-        return SimmSpline(x, y, np.full(2, slope), np.zeros(2), np.zeros(2))
-    b = np.zeros(n)
-    c = np.zeros(n)
-    d = np.zeros(n)
-    # Tridiagonal system: b diagonal, d off-diagonal, c right-hand side.
-    d[0] = max(_TINY, x[1] - x[0])
-    c[1] = (y[1] - y[0]) / d[0]
-    for i in range(1, n - 1):
-        d[i] = max(_TINY, x[i + 1] - x[i])
-        b[i] = 2.0 * (d[i - 1] + d[i])
-        c[i + 1] = (y[i + 1] - y[i]) / d[i]
-        c[i] = c[i + 1] - c[i]
-    b[0] = -d[0]
-    b[-1] = -d[n - 2]
-    c[0] = c[-1] = 0.0
-    if n > 3:
-        d31 = max(_TINY, x[3] - x[1])
-        d20 = max(_TINY, x[2] - x[0])
-        d1 = max(_TINY, x[n - 1] - x[n - 3])
-        d2 = max(_TINY, x[n - 2] - x[n - 4])
-        d30 = max(_TINY, x[3] - x[0])
-        d3 = max(_TINY, x[n - 1] - x[n - 4])
-        c[0] = (c[2] / d31 - c[1] / d20) * d[0] * d[0] / d30
-        c[-1] = -(c[n - 2] / d1 - c[n - 3] / d2) * d[n - 2] * d[n - 2] / d3
-    for i in range(1, n):
-        t = d[i - 1] / b[i - 1]
-        b[i] -= t * d[i - 1]
-        c[i] -= t * c[i - 1]
-    c[-1] /= b[-1]
-    for i in range(n - 2, -1, -1):
-        c[i] = (c[i] - d[i] * c[i + 1]) / b[i]
-    b[-1] = (y[-1] - y[-2]) / d[n - 2] + d[n - 2] * (c[n - 2] + 2.0 * c[-1])
-    for i in range(n - 1):
-        b[i] = (y[i + 1] - y[i]) / d[i] - d[i] * (c[i + 1] + 2.0 * c[i])
-        d[i] = (c[i + 1] - c[i]) / d[i]
-        c[i] *= 3.0
-    c[-1] *= 3.0
-    d[-1] = d[n - 2]
-    return SimmSpline(x, y, b, c, d)
-
-
-class SimmSpline(_CubicPieces):
-    pass
-
-
-def natural_cubic_spline(x, y) -> "NaturalCubicSpline":
-    """OpenSim 4.6 registers `NaturalCubicSpline` as an alias of SimmSpline (checked with
-    `OpenSimObject.newInstanceOfType`), so it is the same spline, not a zero-curvature one."""
-    s = simm_spline(x, y)
-    return NaturalCubicSpline(s.x, s.y, s.b, s.c, s.d)
-
-
-class NaturalCubicSpline(_CubicPieces):
-    pass
 
 
 @dataclass(frozen=True)
@@ -232,7 +116,7 @@ class PolynomialFunction:
 
 
 Function = (Constant | LinearFunction | SimmSpline | NaturalCubicSpline | PiecewiseLinearFunction | MultiplierFunction
-            | PolynomialFunction)
+            | PolynomialFunction | GCVSpline)
 
 
 def to_dict(f) -> dict:
@@ -247,6 +131,8 @@ def to_dict(f) -> dict:
         return {"type": "MultiplierFunction", "scale": f.scale, "function": to_dict(f.function)}
     if isinstance(f, PolynomialFunction):
         return {"type": "PolynomialFunction", "coefficients": list(f.coefficients)}
+    if isinstance(f, GCVSpline):
+        return {"type": "GCVSpline", "half_order": f.half_order, "x": f.x.tolist(), "y": f.y.tolist()}
     raise ModelError(f"cannot serialise function {f!r}")
 
 
@@ -266,4 +152,6 @@ def from_dict(d: dict):
         return MultiplierFunction(float(d["scale"]), from_dict(d["function"]))
     if kind == "PolynomialFunction":
         return PolynomialFunction(tuple(map(float, d["coefficients"])))
+    if kind == "GCVSpline":
+        return gcv_spline(d["x"], d["y"], int(d["half_order"]))
     raise ModelError(f"unsupported function type {kind!r}")

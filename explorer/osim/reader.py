@@ -7,29 +7,29 @@ element and the file, so that no result is silently different from OpenSim's.
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import numpy as np
 from defusedxml import ElementTree as SafeET  # refuses entity expansion and external entities
 
 from explorer.osim import functions as fn
+from explorer.osim import joints as osim_joints
 from explorer.errors import ModelError
-from explorer.osim.model import Mesh, WrapCylinder, Body, Coordinate, TransformAxis, Joint, PathPoint, PathWrap, ActiveForceLength, Muscle, CoordinateCoupler, Model
+from explorer.osim.model import Mesh, WrapCylinder, Body, Coordinate, TransformAxis, Joint, CoordinateCoupler, Model
+from explorer.osim.reader_muscles import MuscleReading
 from explorer.osim.validation import validate
 
 
-_FUNCTION_TAGS = {"Constant", "LinearFunction", "SimmSpline", "NaturalCubicSpline",
+_FUNCTION_TAGS = {"Constant", "LinearFunction", "SimmSpline", "NaturalCubicSpline", "GCVSpline",
                   "PiecewiseLinearFunction", "MultiplierFunction", "PolynomialFunction"}
+_SCOPED_TAG = re.compile(rb"(</?[A-Za-z_][\w.-]*)::")
 _QUADRANTS = {"all", "x", "+x", "-x", "y", "+y", "-y", "z", "+z", "-z"}
-_WRAP_METHODS = {"hybrid", "midpoint", "axial"}
-_SUPPORTED_JOINTS = {"CustomJoint", "PinJoint", "WeldJoint"}
-_SUPPORTED_POINTS = {"PathPoint", "ConditionalPathPoint", "MovingPathPoint"}
-_SUPPORTED_MUSCLES = {"Thelen2003Muscle", "Millard2012EquilibriumMuscle", "Millard2012AccelerationMuscle",
-                      "Schutte1993Muscle_Deprecated", "Delp1990Muscle_Deprecated", "RigidTendonMuscle",
-                      "DeGrooteFregly2016Muscle"}
 
 
-class _Reader:
+class _Reader(MuscleReading):
+    """One .osim file's elements read into the model's dataclasses (its muscles: MuscleReading)."""
+
     def __init__(self, path: Path):
         self.path = path
 
@@ -82,6 +82,8 @@ class _Reader:
                 return fn.MultiplierFunction(self.number(f, "scale", where, "1"), self.function(inner, where))
             x = self.floats(f, "x", where)
             y = self.floats(f, "y", where)
+            if f.tag == "GCVSpline":
+                return self.gcv_spline(f, x, y, where)
             if f.tag == "PiecewiseLinearFunction":
                 return fn.PiecewiseLinearFunction(x, y)
             return fn.simm_spline(x, y) if f.tag == "SimmSpline" else fn.natural_cubic_spline(x, y)
@@ -90,9 +92,22 @@ class _Reader:
                 raise
             raise self.fail(f"{where}: {e}") from None
 
+    def gcv_spline(self, f, x, y, where):
+        """OpenSim fits a GCVSpline again on load (SimTK SplineFitter): with error_variance 0, its
+        default, the interpolating natural spline of degree 2 half_order - 1 (functions.gcv_spline)."""
+        half = self.number(f, "half_order", where, "0")
+        if half != round(half):
+            raise self.fail(f"{where}: <half_order> must be an integer, got {half:g}")
+        variance = self.number(f, "error_variance", where, "0")
+        if variance != 0.0:
+            raise self.fail(f"{where}: <error_variance> {variance:g}: a smoothing fit is not modelled (0, interpolation, is)")
+        return fn.gcv_spline(x, y, int(half))
+
     def read(self) -> Model:
         try:
-            root = SafeET.parse(self.path).getroot()
+            # OpenSim writes some nested property names with C++ scope (HuntCrossleyForce::ContactParametersSet),
+            # which its own parser takes and a namespace-aware XML parser does not: spelt A__B here, read as before.
+            root = SafeET.fromstring(_SCOPED_TAG.sub(rb"\1__", self.path.read_bytes()))
         except FileNotFoundError:
             raise ModelError(f"{self.path}: no such model file") from None
         except SafeET.ParseError as e:
@@ -192,8 +207,6 @@ class _Reader:
         for j in model_el.findall("JointSet/objects/*"):
             name = j.get("name")
             where = f"{j.tag} {name!r}"
-            if j.tag not in _SUPPORTED_JOINTS:
-                raise self.fail(f"{where}: joint type {j.tag} is not supported (CustomJoint, PinJoint, WeldJoint are)")
             frames = {}
             for fr in j.findall("frames/PhysicalOffsetFrame"):
                 frames[fr.get("name")] = (
@@ -223,23 +236,20 @@ class _Reader:
                 coords.append(cname)
                 coordinates[cname] = Coordinate(cname, self.number(c, "default_value", cw, "0"), (float(rng[0]), float(rng[1])),
                                                 self.text(c, "locked", cw, "false").lower() == "true")
-            axes = self.transform_axes(j, where, coords)
+            axes = (self.transform_axes(j, where, coords) if j.tag == "CustomJoint"
+                    else osim_joints.fixed_axes(self, j, where, coords, coordinates))
             for ax in axes:  # a coordinate that only translates is a length, not an angle
                 if ax.coordinate and ax.name.startswith("translation"):
                     c = coordinates[ax.coordinate]
                     if not any(a.coordinate == c.name and a.name.startswith("rotation") for a in axes):
                         coordinates[c.name] = Coordinate(c.name, c.default, c.range, c.locked, rotational=False)
-            joints.append(Joint(name, parent, child, pt, po, ct, co, tuple(coords), axes))
+            joints.append(Joint(name, parent, child, pt, po, ct, co, tuple(coords), axes,
+                                held=j.tag if j.tag in osim_joints.HELD else None))
         return _topological(joints, self), coordinates
 
     def transform_axes(self, j, where, coords) -> tuple[TransformAxis, ...]:
-        z = np.array([0.0, 0.0, 1.0])
-        if j.tag == "WeldJoint":
-            return ()
-        if j.tag == "PinJoint":
-            if len(coords) != 1:
-                raise self.fail(f"{where}: a PinJoint needs exactly one coordinate")
-            return (TransformAxis("rotation1", coords[0], z, fn.LinearFunction(1.0, 0.0)),)
+        """A CustomJoint's six axes; a constant one (no coordinate: Scale writes every one wrapped
+        in a MultiplierFunction) as its Constant value, left out where that is 0."""
         st = j.find("SpatialTransform")
         if st is None:
             raise self.fail(f"{where}: missing <SpatialTransform>")
@@ -257,123 +267,14 @@ class _Reader:
             if norm == 0:
                 raise self.fail(f"{aw}: zero axis")
             f = self.function(ta, aw)
-            if not cs and not isinstance(f, fn.Constant):
-                raise self.fail(f"{aw}: a function with no coordinate")
+            if not cs and not f.is_constant:
+                raise self.fail(f"{aw}: a function of no coordinate that is not constant ({type(f).__name__})")
+            if not cs:
+                f = fn.Constant(float(f(np.zeros(()))))
             if isinstance(f, fn.Constant) and f.value == 0.0:
                 continue  # identity: skipping it changes no number and saves work on every update
             axes.append(TransformAxis(aname, cs[0] if cs else None, axis / norm, f))
         return tuple(axes)
-
-    def muscles(self, model_el, bodies, coordinates) -> tuple[Muscle, ...]:
-        out = []
-        forces = model_el.find("ForceSet/objects")
-        for m in list(forces) if forces is not None else []:
-            path_el = m.find("GeometryPath")
-            if path_el is None:
-                continue  # not a path actuator (e.g. a coordinate actuator): no potential to compute
-            name = m.get("name")
-            where = f"{m.tag} {name!r}"
-            if m.tag not in _SUPPORTED_MUSCLES:
-                raise self.fail(f"{where}: force type {m.tag} is not supported")
-            points = []
-            for p in path_el.findall("PathPointSet/objects/*"):
-                points.append(self.path_point(p, f"{where} {p.tag} {p.get('name')!r}", bodies, coordinates))
-            if len(points) < 2:
-                raise self.fail(f"{where}: a path needs at least two points")
-            wraps = self.path_wraps(path_el, where, bodies, len(points))
-            out.append(Muscle(
-                name,
-                self.number(m, "max_isometric_force", where),
-                self.number(m, "optimal_fiber_length", where),
-                self.number(m, "tendon_slack_length", where),
-                self.number(m, "pennation_angle_at_optimal", where, "0"),
-                tuple(points),
-                m.tag,
-                self.number(m, "KshapeActive", where, "0.45"),
-                wraps,
-                self.active_force_length(m, where) if m.tag.startswith("Millard2012") else None,
-                self.scalar_parameters(m),
-            ))
-        return tuple(out)
-
-    def path_wraps(self, path_el, where, bodies, n_points: int) -> tuple[PathWrap, ...]:
-        known = {w.name for b in bodies.values() for w in b.wrap_objects}
-        out = []
-        for w in path_el.findall("PathWrapSet/objects/*"):
-            ww = f"{where} <{w.tag} name={w.get('name')!r}>"
-            if w.tag != "PathWrap":
-                raise self.fail(f"{ww}: path wrap type {w.tag} is not supported")
-            obj = self.text(w, "wrap_object", ww)
-            if obj not in known:
-                raise self.fail(f"{ww}: unknown wrap object {obj!r}")
-            method = self.text(w, "method", ww, "hybrid").lower()
-            if method not in _WRAP_METHODS:
-                raise self.fail(f"{ww}: <method> {method!r} is not one of hybrid, midpoint, axial")
-            rng = self.floats(w, "range", ww, 2, "-1 -1")
-            if np.any(rng != np.round(rng)):
-                raise self.fail(f"{ww}: <range> must be two integers, got {rng.tolist()}")
-            lo, hi = (int(r) - 1 if r >= 1 else d for r, d in zip(rng, (0, n_points - 1)))
-            if not 0 <= lo <= hi < n_points:  # 1-based; below 1 means the path's first / last point
-                raise self.fail(f"{ww}: <range> {int(rng[0])} {int(rng[1])} is outside the path's {n_points} points")
-            out.append(PathWrap(obj, method, (int(rng[0]), int(rng[1]))))
-        return tuple(out)
-
-    def active_force_length(self, m, where) -> ActiveForceLength:
-        curve = m.find("ActiveForceLengthCurve")
-        if curve is None:
-            return ActiveForceLength()
-        d = ActiveForceLength()
-        cw = f"{where} <ActiveForceLengthCurve>"
-        return ActiveForceLength(*(self.number(curve, k, cw, repr(getattr(d, k))) for k in ActiveForceLength.__dataclass_fields__))
-
-    @staticmethod
-    def scalar_parameters(m) -> tuple[tuple[str, float], ...]:
-        out = []
-
-        def visit(el, prefix):
-            for c in el:
-                if c.tag in ("GeometryPath", "Appearance"):
-                    continue
-                if len(c):
-                    visit(c, f"{prefix}{c.tag}.")
-                    continue
-                try:
-                    out.append((prefix + c.tag, float((c.text or "").strip())))
-                except ValueError:
-                    if (c.text or "").strip().lower() in ("true", "false"):
-                        out.append((prefix + c.tag, float(c.text.strip().lower() == "true")))
-        visit(m, "")
-        return tuple(out)
-
-    def path_point(self, p, where, bodies, coordinates) -> PathPoint:
-        if p.tag not in _SUPPORTED_POINTS:
-            raise self.fail(f"{where}: path point type {p.tag} is not supported")
-        body = self.text(p, "socket_parent_frame", where).rsplit("/", 1)[-1]
-        if body not in bodies:
-            raise self.fail(f"{where}: unknown body {body!r}")
-
-        def coordinate(tag):
-            ref = self.text(p, tag, where).rsplit("/", 1)[-1]
-            if ref not in coordinates:
-                raise self.fail(f"{where}: <{tag}> names unknown coordinate {ref!r}")
-            return ref
-
-        if p.tag == "PathPoint":
-            return PathPoint(p.get("name"), body, self.floats(p, "location", where, 3))
-        if p.tag == "ConditionalPathPoint":
-            rng = self.floats(p, "range", where, 2)
-            return PathPoint(p.get("name"), body, self.floats(p, "location", where, 3),
-                             condition=(coordinate("socket_coordinate"), float(rng[0]), float(rng[1])))
-        moving = []
-        for axis in "xyz":  # OpenSim requires all three sockets, even for a constant axis
-            loc = p.find(f"{axis}_location")
-            if loc is None:
-                raise self.fail(f"{where}: missing <{axis}_location>")
-            moving.append((coordinate(f"socket_{axis}_coordinate"), self.function(loc, f"{where} <{axis}_location>")))
-        if len({c for c, _ in moving}) != 1:  # as OpenSim's MovingPathPoint demands
-            raise self.fail(f"{where}: x, y and z must follow the same coordinate")
-        location = np.array([f(np.array(coordinates[c].default)) for c, f in moving], dtype=float)
-        return PathPoint(p.get("name"), body, location, moving=tuple(moving))
 
 
 def _topological(joints: list[Joint], reader: _Reader) -> tuple[Joint, ...]:

@@ -16,16 +16,17 @@ from pathlib import Path
 import numpy as np
 
 from explorer.errors import InputError
-from explorer.dynamics.evaluation import Options, evaluate
+from explorer.dynamics.evaluation import Options
 from explorer.analyses.joint_accelerations import JOINTS
 from explorer.osim.loading import ASSETS
-from explorer.dynamics.planar import PIVOTS
+from explorer.dynamics.contact import PIVOTS
 from explorer.analyses.quantities import QUANTITIES
 
 LESSONS_DIR = ASSETS / "lessons"
 POSTURE_KEYS = ("theta0", "theta1", "theta2", "theta3", "pelvic_tilt")
 LESSON_KEYS = {"title", "summary", "source", "model", "steps"}
-STEP_KEYS = {"title", "posture", "options", "quantity", "muscle", "caption", "predict"}
+STEP_KEYS = {"title", "posture", "options", "quantity", "muscle", "caption", "predict", "camera"}
+CAMERA_KEYS = ("position", "look_at", "up")
 OPTION_KEYS = {"pivot", "bilateral", "welded_foot"}
 PREDICT_KEYS = {"question", "quantity", "answer"}
 ANSWERS = ("largest", "smallest")
@@ -60,6 +61,7 @@ class Step:
     muscle: str
     caption: str  # with placeholders
     predict: Predict | None = None
+    camera: tuple | None = None  # (position, look_at, up), each (3,) in the scene frame (m); None: left as it is
 
 
 @dataclass(frozen=True)
@@ -127,13 +129,31 @@ def _options(v, where: str, previous: Options) -> Options:
     return Options(pivot, **flags)
 
 
-def _placeholders(caption: str, where: str, n_steps: int):
+def camera_of(v, where: str) -> tuple:
+    """A step's camera from {position: [x, y, z], look_at: [...], up: [...] (optional, default +y)}."""
+    if not isinstance(v, dict):
+        raise LessonError(f"{where}: expected a mapping of {', '.join(CAMERA_KEYS)}")
+    _unknown(v, set(CAMERA_KEYS), where)
+    out = []
+    for k in CAMERA_KEYS:
+        x = v.get(k, (0.0, 1.0, 0.0) if k == "up" else None)
+        ok = isinstance(x, (list, tuple)) and len(x) == 3 and all(
+            isinstance(c, (int, float)) and not isinstance(c, bool) and np.isfinite(c) for c in x)
+        if not ok:
+            raise LessonError(f"{where}.{k}: {x!r} is not 3 finite numbers (m)"[:200])
+        out.append(tuple(float(c) for c in x))
+    return tuple(out)
+
+
+def check_placeholders(caption: str, where: str, n_steps: int | None = None):
+    """Every placeholder of `caption` names a field (with a muscle where it needs one) and, with `n_steps`,
+    a step that exists."""
     for f, muscle, at in PLACEHOLDER.findall(caption):
         if f not in FIELDS:
             raise LessonError(f"{where}: placeholder {{{f}}}: unknown field (use {', '.join(FIELDS)})")
         if (muscle == "") != (f == "foot_position"):
             raise LessonError(f"{where}: placeholder {{{f}}}: " + ("takes no muscle" if muscle else "needs a muscle, e.g. {" + f + ":soleus_r}"))
-        if at and not 1 <= int(at) <= n_steps:
+        if at and n_steps is not None and not 1 <= int(at) <= n_steps:
             raise LessonError(f"{where}: placeholder @{at}: there are steps 1..{n_steps}")
 
 
@@ -146,7 +166,7 @@ def parse_lesson(data, path: str = "<lesson>") -> Lesson:
     steps_in = data.get("steps")
     if not isinstance(steps_in, list) or not steps_in:
         raise LessonError(f"{path}: steps: expected a non-empty list of steps")
-    steps, posture, options, quantity, muscle = [], None, Options(), None, None
+    steps, posture, options, quantity, muscle, camera = [], None, Options(), None, None, None
     for k, s in enumerate(steps_in, 1):
         where = f"{path}: steps[{k}]"
         if not isinstance(s, dict):
@@ -156,8 +176,10 @@ def parse_lesson(data, path: str = "<lesson>") -> Lesson:
         options = _options(s.get("options"), f"{where}.options", options)
         quantity = _text(s.get("quantity"), f"{where}.quantity") if "quantity" in s or quantity is None else quantity
         muscle = _text(s.get("muscle"), f"{where}.muscle") if "muscle" in s or muscle is None else muscle
+        if s.get("camera") is not None:
+            camera = camera_of(s["camera"], f"{where}.camera")
         caption = _text(s.get("caption"), f"{where}.caption")
-        _placeholders(caption, f"{where}.caption", len(steps_in))
+        check_placeholders(caption, f"{where}.caption", len(steps_in))
         predict = None
         if s.get("predict") is not None:
             p = s["predict"]
@@ -170,7 +192,7 @@ def parse_lesson(data, path: str = "<lesson>") -> Lesson:
             predict = Predict(_text(p.get("question"), f"{where}.predict.question"),
                               _text(p.get("quantity", quantity), f"{where}.predict.quantity"), answer)
         steps.append(Step(_text(s.get("title"), f"{where}.title", required=False) or f"Step {k}",
-                          posture, options, quantity, muscle, caption, predict))
+                          posture, options, quantity, muscle, caption, predict, camera))
     return Lesson(title, _text(data.get("summary"), f"{path}: summary", False),
                   _text(data.get("source"), f"{path}: source", False), _text(data.get("model"), f"{path}: model", False),
                   tuple(steps), path)
@@ -229,46 +251,6 @@ def check(lesson: Lesson, muscles=None, quantities=None):
             for m in [s.muscle] + [m for _, m, _ in PLACEHOLDER.findall(s.caption) if m]:
                 if m not in muscles:
                     raise LessonError(f"{where}: muscle {m!r} is not in this model (e.g. {', '.join(list(muscles)[:4])})"[:300])
-
-
-def evaluate_steps(model, lesson: Lesson) -> list:
-    """One Result per step (a single posture each), the steps with the same options evaluated together."""
-    out = [None] * len(lesson.steps)
-    by_options = {}
-    for k, s in enumerate(lesson.steps):
-        by_options.setdefault(s.options, []).append(k)
-    for opts, ks in by_options.items():
-        res = evaluate(model, [lesson.steps[k].posture for k in ks], options=opts, paths=False)
-        for j, k in enumerate(ks):
-            out[k] = (res, j)
-    return out
-
-
-def value(model, results, field: str, muscle: str, step: int) -> float:
-    """A placeholder's number in its display units (step 0-based)."""
-    res, i = results[step]
-    q = FIELDS[field]
-    if q is None:
-        return float(res.foot_position[i])
-    return float(q.scale * q.of(res, model)[i, res.muscles.index(muscle)])
-
-
-def captions(model, lesson: Lesson, digits: int = 3) -> list[str]:
-    """Every step's caption with its placeholders replaced by the model's numbers."""
-    from explorer.analyses.explain import format_number
-
-    results = evaluate_steps(model, lesson)
-
-    def fill(k):
-        def sub(mt):
-            f, muscle, at = mt.groups()
-            v = value(model, results, f, muscle or "", int(at) - 1 if at else k)
-            text = format_number(v, digits)
-            return text if text.startswith("\u2212") or v == 0 else "+" + text
-        return sub
-
-    return [PLACEHOLDER.sub(fill(k), s.caption) for k, s in enumerate(lesson.steps)]
-
 
 
 class Cursor:

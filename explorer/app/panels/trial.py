@@ -12,17 +12,19 @@ from pathlib import Path
 
 import numpy as np
 
-from explorer.trials import figure4 as fig4
-from explorer.trials import trial as trials
 from explorer import uploads
 
-from explorer.app import gui_images
-from explorer.app.jobs import upload_job
-from explorer.figures.trial_figures import CURVE_CHOICES, curve_members, figure4, frame_phase, repetitions_note, spread_image
+from explorer.app import gui_images, sessions
+from explorer.app.generic_overlay import GENERIC, GenericOverlay
+from explorer.app.upload_answers import answer_uploads
+from explorer.figures.trial_figures import CURVE_CHOICES, curve_members, frame_phase, potentials_over_time, repetitions_note, spread_image
+from explorer.trials import figure4 as fig4
+from explorer.trials import trial as trials
 
 # Recordings to overlay: label -> bundled file (the same movement, measured other ways).
 OVERLAYS = {"none": None, "smartphone video (OpenCap mono)": "opencap_sts_video_mono.mot",
-            "smartphone video (WHAM)": "opencap_sts_video_wham.mot", "motion capture": "opencap_sts_mocap.mot"}
+            "smartphone video (WHAM)": "opencap_sts_video_wham.mot", "motion capture": "opencap_sts_mocap.mot",
+            "the generic model of this model's family": GENERIC}
 
 log = logging.getLogger("explorer.app")
 
@@ -57,11 +59,15 @@ class TrialPanel:
         self.reps = None
         self.other = None  # the overlay recording (a panel display choice, like the curves)
         self._other_res = (None, None)
+        self._generic = GenericOverlay()
         self.playing = False
         self.play_stats = (0, 0.0)
         self._silent = self._dragging = False
         with gui.add_folder("Trial", expand_by_default=False):
             self.info = gui.add_markdown("")
+            self.session_note = gui.add_markdown("")
+            self.session_pick = gui.add_dropdown("Session trial", ("-",), initial_value="-", visible=False)
+            self.session_pick.on_update(lambda _: self._silent or report.guard("Session trial", self._on_session_pick))
             self.frame_slider = gui.add_slider("Frame", min=0, max=1, step=1, initial_value=0)
             self.frame_slider.on_update(self._on_frame_slider)
             self.play = gui.add_button("Play")
@@ -76,17 +82,15 @@ class TrialPanel:
             self.overlay = gui.add_dropdown("Overlay recording", tuple(OVERLAYS), initial_value="none")
             self.overlay.on_update(lambda _: report.guard("Overlay", self._pick_overlay))
             self.upload_overlay = gui.add_upload_button("Overlay a recording (.mot/.sto/.csv)", mime_type=".mot,.sto,.csv")
-            self.upload_overlay.on_upload(lambda e: report.guard(
-                "Overlay upload", upload_job, state, "Overlay upload", self._on_overlay_upload, e.target.value,
-                report=report))
+            answer_uploads(self.upload_overlay, state, client, "Overlay", self._on_overlay_upload)
             self.spread = gui.add_image(np.full((60, 320, 3), 255, np.uint8), format="png")
             self.spread_note = gui.add_markdown("")
             self.upload = gui.add_upload_button("Load trial (.mot/.sto/.csv)", mime_type=".mot,.sto,.csv")
-            self.upload.on_upload(lambda e: report.guard("Trial upload", upload_job, state, "Trial upload",
-                                                         self._on_upload, e.target.value, report=report))
+            answer_uploads(self.upload, state, client, "Trial", self._on_upload)
+            sessions.add_upload(gui, state, report, client)
             self.upload_grf = gui.add_upload_button("Stance from GRF (.mot)", mime_type=".mot,.sto")
-            self.upload_grf.on_upload(lambda e: report.guard("GRF upload", upload_job, state, "GRF upload",
-                                                             self._on_grf, e.target.value, report=report))
+            answer_uploads(self.upload_grf, state, client, "GRF", self._on_grf, loaded="Stance marked",
+                           refused="Stance not marked")
             self.real = gui.add_button("Bundled sit-to-stand (motion capture)")
             self.real.on_click(lambda _: report.guard("Trial", self.load, trials.DEFAULT_TRIAL, None, True))
             self.synthetic = gui.add_button("Bundled synthetic trial")
@@ -94,7 +98,11 @@ class TrialPanel:
         for ev in ("model", "options", "selected", "display"):
             state.subscribe(ev, lambda *_: report.guard("Figure 4", self._render))
         state.subscribe("frame", lambda f: self._show_marker())
-        self.load(trial_path or trials.DEFAULT_TRIAL, grf_path, show=False)
+        state.subscribe("session", lambda ses: report.guard("Session", self._take_session, ses))
+        if state.session is not None and trial_path is None:
+            self._take_session(state.session, show=False)
+        else:
+            self.load(trial_path or trials.DEFAULT_TRIAL, grf_path, show=False)
 
     def load(self, path, grf_path=None, show=True):
         self.show_trial(read_trial(path, grf_path, self.state.model), show)
@@ -115,10 +123,30 @@ class TrialPanel:
             self.state.show_frame(0)
         self._render()  # ends with the marker at the tab's current frame
 
+    def _take_session(self, s, show=True):
+        """An OpenCap session's trials listed (the state already holds its model); the first shown."""
+        first = sessions.first_trial(s)
+        self._silent = True
+        try:
+            self.session_pick.options = s.trial_files
+            self.session_pick.value = s.trial_files[first]
+            self.session_pick.visible = True
+        finally:
+            self._silent = False
+        self.session_note.content = sessions.describe(s)
+        self.show_trial(s.trials[first], show)
+
+    def _on_session_pick(self):
+        s = self.state.session
+        if s is None or self.session_pick.value not in s.trial_files:
+            return
+        self.show_trial(s.trials[s.trial_files.index(self.session_pick.value)])
+
     def _on_upload(self, f):
-        self.show_trial(uploads.read_trial_upload(f.name, f.content, self.state.model))  # no file stays behind
-        self.client.add_notification("Trial loaded", f"{f.name}: {len(self.state.trial.time)} frames",
-                                     auto_close_seconds=4.0)
+        t = uploads.read_trial_upload(f.name, f.content, self.state.model)  # no file stays behind
+        self.show_trial(t)
+        notes = f" Note: {' '.join(t.notes)}" if t.notes else ""
+        return f"{len(self.state.trial.time)} frames.{notes}"
 
     def _on_grf(self, f):
         t = self.state.trial
@@ -126,8 +154,7 @@ class TrialPanel:
             raise ValueError("load a trial first")
         marked = uploads.read_stance_upload(f.name, f.content, t.time)
         self.show_trial(replace(t, marked=marked, marked_label="stance"))
-        self.client.add_notification("Stance marked", f"{int(self.state.trial.marked.sum())} frames with the right "
-                                     f"foot on the ground", auto_close_seconds=4.0)
+        return f"{int(self.state.trial.marked.sum())} frames with the right foot on the ground"
 
     def _render(self):
         s = self.state
@@ -139,7 +166,7 @@ class TrialPanel:
             return
         curves = curve_members(self.curves.value, s.selected, res.muscles, s.sum_groups)
         self.reps = s.cache.shared(("repetitions", id(t), id(res)), lambda: trials.repetitions(t, res), owner=(t, res))
-        self.raster = s.cache.shared(("figure4", id(t), id(res)) + key[2:], lambda: figure4(
+        self.raster = s.cache.shared(("over time", id(t), id(res)) + key[2:], lambda: potentials_over_time(
             t, res, curves, t.marked_label or "marked", f"{t.name}: potentials over the trial", self.reps),
             owner=(t, res))
         self.raster_key = key
@@ -148,6 +175,8 @@ class TrialPanel:
             note += f"Shaded red: **{t.marked_label}** frames. "
         elif not self.reps.count:
             note += "No phase marked in this trial (a CSV `momentum_transfer` column or a GRF file marks one). "
+        if t.notes:
+            note += "".join(f"_Note: {n}_ " for n in t.notes)
         if "synthetic" in t.name:
             note += "The bundled trial is **synthetic** (generated, not recorded). "
         if s.sum_groups:
@@ -168,7 +197,9 @@ class TrialPanel:
             return
         window, other_trial = self.window.value, self.other
         note = ""
-        if ores is not None:
+        if self.other is GENERIC:  # the same postures and rises on the generic model
+            other_trial, oreps, note = self._generic.label(t, reps, ores)
+        elif ores is not None:
             oreps = trials.repetitions(other_trial, ores)
             note = f" Dashed: **{other_trial.name}**, {oreps.count} repetitions."
 
@@ -188,6 +219,8 @@ class TrialPanel:
         """The overlay recording evaluated by the state (the only evaluate caller), cached per model and options."""
         if self.other is None:
             return None
+        if self.other is GENERIC:
+            return self._generic.result(self.state)
         key = (id(self.other), id(self.state.model), self.state.options)
         if self._other_res[0] != key:
             self._other_res = (key, self.state.evaluate_many(self.other.postures))
@@ -199,11 +232,13 @@ class TrialPanel:
 
     def _pick_overlay(self):
         name = OVERLAYS[self.overlay.value]
-        self._set_overlay(None if name is None else trials.load_trial(
+        self._set_overlay(name if name in (None, GENERIC) else trials.load_trial(
             trials.TRIALS_DIR / name, model=self.state.model, bundled_as_written=True))
 
     def _on_overlay_upload(self, f):
-        self._set_overlay(uploads.read_trial_upload(f.name, f.content, self.state.model))  # no file stays behind
+        t = uploads.read_trial_upload(f.name, f.content, self.state.model)  # no file stays behind
+        self._set_overlay(t)
+        return f"{len(t.time)} frames overlaid"
 
     def _show_marker(self):
         t, r = self.state.trial, self.raster

@@ -1,0 +1,202 @@
+"""The tab's scene with a fake viser client: what it sends, and that muscle colours cannot vanish."""
+
+import numpy as np
+
+import explorer
+from explorer.app.cache import Caches
+from explorer.app.scene import Scene
+from explorer.app.state import TabState
+from explorer.app.view_geometry import meshes_for, sagittal_muscles
+from explorer.figures import muscle_paths
+
+
+class Node:
+    def __init__(self, log, name, kind, **props):
+        self.__dict__.update(_log=log, name=name, kind=kind, **props)
+
+    def __setattr__(self, key, value):
+        self._log.append((self.name, key, value))
+        self.__dict__[key] = value
+
+    def remove(self):
+        self._log.append((self.name, "remove", None))
+
+    def on_click(self, fn):
+        self.__dict__["clicked"] = fn
+
+
+class FakeScene:
+    def __init__(self, log):
+        self.log, self.nodes = log, {}
+
+    def _add(self, kind, name, **props):
+        n = Node(self.log, name, kind, **props)
+        self.nodes[name] = n
+        self.log.append((name, "create", kind))
+        return n
+
+    def set_up_direction(self, d):
+        pass
+
+    def add_line_segments(self, name, points, colors, thickness=0.01, visible=True):
+        return self._add("lines", name, points=np.asarray(points), colors=np.asarray(colors), thickness=thickness,
+                         visible=visible)
+
+    def add_mesh_simple(self, name, vertices, faces, **k):
+        return self._add("mesh", name, visible=True, vertices=np.asarray(vertices), faces=np.asarray(faces), **k)
+
+    def add_icosphere(self, name, **k):
+        return self._add("sphere", name)
+
+    def add_batched_meshes_simple(self, name, vertices, faces, batched_wxyzs, batched_positions, **k):
+        return self._add("batched", name, batched_positions=np.asarray(batched_positions), **k)
+
+    def add_label(self, name, text, position, visible=True):
+        return self._add("label", name, text=text, position=position, visible=visible)
+
+
+class FakeClient:
+    client_id = 0
+
+    def __init__(self):
+        self.log = []
+        self.scene = FakeScene(self.log)
+
+    def atomic(self):
+        import contextlib
+
+        return contextlib.nullcontext()
+
+
+def setup(model):
+    st = TabState(Caches(model), model, run=lambda fn: fn(), load_grid=False)
+    client = FakeClient()
+    res = st.view.result
+    sc = Scene(client, meshes_for(st.cache, res.bodies), len(sagittal_muscles(res)[0]))
+    return st, client, sc
+
+
+def test_muscle_lines_are_per_vertex_coloured_from_creation_and_keep_their_length(gait2354):
+    st, client, sc = setup(gait2354)
+    muscles = client.scene.nodes["/muscles/all"]
+    n = len(muscles.points)
+    # created with one colour per vertex, never a single uniform colour (see explorer/app/scene.py)
+    assert muscles.colors.shape == (n, 2, 3)
+    st.subscribe("view", lambda v: sc.show(v))
+    for post in ([0, 90, -90, 0], [-40, 75, -150, 10], [0, 100, -60, -30], [-20, 90, -110, -15]):
+        st.set_posture(post)
+        assert muscles.points.shape == (n, 2, 3) and muscles.colors.shape == (n, 2, 3)
+    # the colours are the values' (a strongly negative soleus is blue)
+    res, v = st.view.result, st.view.values
+    segs, owner = sagittal_muscles(res)
+    sol = res.muscles.index("soleus_r")
+    c = muscles.colors[owner == sol][0, 0]
+    assert (v[sol] < 0) == (c[2] > c[0])
+
+
+def test_conditional_path_points_collapse_instead_of_disappearing(gait2354):
+    res = explorer.evaluate(gait2354, [[0, 0, 0, 0], [0, 90, -90, 0], [-40, 100, -150, 10]])
+    counts = [len(sagittal_muscles(res, i)[0]) for i in range(3)]
+    assert len(set(counts)) == 1
+    assert not muscle_paths.path_active(res).all(axis=0).all()  # the model has conditional points that come and go
+    for i in range(3):  # the drawn path is the active path: same points, zero-length segments added
+        segs, owner = sagittal_muscles(res, i)
+        m = res.muscles.index("vas_int_r")
+        drawn = segs[owner == m]
+        keep = np.linalg.norm(drawn[:, 1] - drawn[:, 0], axis=1) > 0
+        path = muscle_paths.muscle_path(res, i, "vas_int_r")
+        assert np.allclose(np.concatenate([drawn[keep][:1, 0], drawn[keep][:, 1]]), path, atol=1e-6)
+
+
+def test_only_changed_properties_are_sent(gait2354):
+    st, client, sc = setup(gait2354)
+    sc.show(st.view)
+    client.log.clear()
+    sc.show(st.view)
+    assert client.log == []  # nothing changed: nothing sent
+    st.set_posture([0, 90, -90, -10])  # pelvic tilt: the shank and thigh do not move
+    sc.show(st.view)
+    sent = {(n, k) for n, k, _ in client.log}
+    assert ("/bones/tibia_r", "position") not in sent and ("/bones/pelvis", "wxyz") in sent
+    assert ("/muscles/all", "points") in sent
+
+
+class Click:
+    def __init__(self, origin, direction):
+        self.ray_origin, self.ray_direction = tuple(origin), tuple(direction)
+
+
+def test_a_click_on_a_muscle_line_selects_that_muscle(gait2354):
+    """viser lines take no clicks: an invisible band mesh over them does, and the line nearest to the
+    click's ray in the muscle plane is the muscle selected; a click off every muscle selects nothing."""
+    st, client, sc = setup(gait2354)
+    sc.on_muscle_click(st.select)
+    st.subscribe("view", lambda v: sc.show(v))
+    st.set_posture([-20, 90, -110, -15])
+    pick = client.scene.nodes["/muscles/pick"]
+    assert pick.opacity == 0.0 and pick.batched_positions.shape == (len(client.scene.nodes["/muscles/all"].points), 3)
+    segs, owner = sagittal_muscles(st.view.result)
+    u = np.linspace(0, 1, 21)[:, None, None]
+    samples = (segs[None, :, 0] * (1 - u) + segs[None, :, 1] * u)  # (21, S, 3) points along every line
+    who = np.broadcast_to(owner, samples.shape[:2]).reshape(-1)
+    samples = samples.reshape(-1, 3)
+    for name in ("soleus_r", "tib_ant_r", "glut_max2_r", "rect_fem_r"):
+        m = st.view.result.muscles.index(name)
+        mine, others = samples[who == m], samples[who != m]
+        gap = np.min(np.linalg.norm(mine[:, None, :2] - others[None, :, :2], axis=2), axis=1)
+        at = mine[int(np.argmax(gap))]  # the point of this muscle farthest from every other muscle
+        assert gap.max() > 0.01, name
+        eye = np.array([at[0] + 0.3, at[1] - 0.2, at[2] + 3.0])  # an oblique ray through it
+        pick.clicked(Click(eye, (at - eye) / np.linalg.norm(at - eye)))
+        assert st.selected == name
+    before = st.selected
+    pick.clicked(Click((5.0, 5.0, 3.0), (0.0, 0.0, -1.0)))  # far from the body
+    assert st.selected == before
+
+
+def test_nearest_segment_meets_the_plane_and_measures_in_it():
+    from explorer.app.view_geometry import band, band_instances, nearest_segment
+
+    segs = np.array([[[0, 0, 0.2], [1, 0, 0.2]], [[0, 1, 0.2], [1, 1, 0.2]]], np.float32)
+    assert np.allclose(nearest_segment(segs, (0.5, 0.9, 2.2), (0, 0, -1)), (1, 0.1))
+    k, d = nearest_segment(segs, (0.5 - 1.0, 0.3 - 1.0, 2.2), (1.0 / 3, 1.0 / 3, -2.0 / 3))  # oblique: meets at (0.5, 0.3)
+    assert k == 0 and np.isclose(d, 0.3)
+    assert nearest_segment(segs, (0.5, 0.5, 2.2), (0, 0, 1)) is None  # pointing away
+    assert nearest_segment(segs, (0.5, 0.5, 2.2), (1, 0, 0)) is None  # parallel
+    v, f = band(0.02)
+    assert v.shape == (4, 3) and f.shape == (2, 3) and np.allclose(np.abs(v[:, 1]), 0.01)  # 2 cm wide
+    oblique = np.array([[[0.1, 0.2, 0.3], [0.4, 0.6, 0.3]]], np.float32)
+    for s in (segs, oblique):  # each instance of the band lies on its segment: corners at +-1 cm across it
+        pos, wxyz, scale = band_instances(s)
+        for k in range(len(s)):
+            w, z = wxyz[k, 0], wxyz[k, 3]
+            rot = np.array([[w * w - z * z, -2 * w * z, 0], [2 * w * z, w * w - z * z, 0], [0, 0, 1]])
+            corners = (v * scale[k]) @ rot.T + pos[k]
+            assert np.allclose(corners[[0, 1]].mean(axis=0), s[k, 0], atol=1e-6)
+            assert np.allclose(corners[[2, 3]].mean(axis=0), s[k, 1], atol=1e-6)
+            assert np.isclose(np.linalg.norm(corners[1] - corners[0]), 0.02, atol=1e-6)
+
+
+def test_bones_are_see_through_unless_made_opaque(gait2354):
+    from explorer.app.scene import BONE_OPACITY
+
+    st, client, sc = setup(gait2354)
+    bones = [n for name, n in client.scene.nodes.items() if name.startswith("/bones/")]
+    assert bones and all(n.opacity == BONE_OPACITY < 1 for n in bones)
+    sc.set_bones_opaque(True)
+    assert all(n.opacity is None for n in bones)
+    sc.set_bones_opaque(False)
+    assert all(n.opacity == BONE_OPACITY for n in bones)
+
+
+def test_muscle_segments_of_every_muscle_at_once_and_none_across_muscles():
+    """Every muscle at once (no loop): consecutive drawn points of one muscle make its segments, never a
+    segment from one muscle's last point to the next one's first; a muscle of one point draws nothing."""
+    from types import SimpleNamespace
+
+    pts = np.arange(24, dtype=float).reshape(1, 8, 3)
+    res = SimpleNamespace(placed_paths=(pts, None, None), path_start=np.array([0, 4, 6, 7]), muscles=["a", "b", "c", "d"])
+    segs, owner = sagittal_muscles(res)
+    p = pts[0].astype(np.float32)
+    assert np.array_equal(owner, [0, 0, 0, 1])  # a: 0-1, 1-2, 2-3; b: 4-5; c (6) and d (7): one point each
+    assert np.array_equal(segs, np.stack([p[[0, 1, 2, 4]], p[[1, 2, 3, 5]]], axis=1))
