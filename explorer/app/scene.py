@@ -40,8 +40,12 @@ MARKER_RADII = np.array([0.022] * 4 + [0.018] * 4 + [0.032], np.float32)  # m: j
 # viser's per-instance colours reach the shader as linear values (a node's own colour is converted from sRGB
 # first): given linearised, the markers look exactly as the spheres of one colour each did
 MARKER_COLORS = srgb_to_linear([JOINT_COLOR] * 4 + [COM_COLOR] * 4 + [BODY_COM_COLOR])
-WIDTHS = {"links": 0.015, "muscles": 0.012, "muscle_edges": 0.017, "highlight_edge": 0.032, "highlight": 0.02,
-          "floor": 0.012}
+WIDTHS = {"links": 0.015, "muscles": 0.012, "muscle_edges": 0.017, "highlight_edge": 0.032, "highlight": 0.02}
+FLOOR = np.array([[[-1.2, 0, PLANE_Z], [0.6, 0, PLANE_Z]]], np.float32)
+# The 4-link chain, the COM-acceleration arrow and the floor are one line node (four links, three arrow
+# strokes, the floor): every viser line costs software WebGL two draw calls a frame (core and antialiasing
+# fringe). Per-vertex colours reach the shader as linear values (as the markers' do): linearised here.
+LINK_COLORS = np.repeat(srgb_to_linear([LINK_COLOR] * 4 + [ARROW_COLOR] * 3 + [(90, 90, 90)])[:, None], 2, axis=1)
 
 
 class Scene:
@@ -53,8 +57,8 @@ class Scene:
         self.bones = {}
         self.set_meshes(meshes)
         z = np.zeros((1, 2, 3), np.float32)
-        self.floor = self._lines("/floor", np.array([[[-1.2, 0, PLANE_Z], [0.6, 0, PLANE_Z]]]), (90, 90, 90), "floor")
-        self.links = self._lines("/model/links", np.repeat(z, 4, 0), LINK_COLOR, "links")
+        self.links = self._lines("/model/links", np.concatenate([np.zeros((7, 2, 3), np.float32), FLOOR]),
+                                 LINK_COLORS, "links")
         # pivot, A, K, H; the four segment COMs; the whole-body COM: one node, one message per posture
         v, f = unit_sphere()
         self.markers = s.add_batched_meshes_simple(
@@ -66,7 +70,6 @@ class Scene:
         self._make_muscles(muscle_segments)
         self.highlight_edge = self._lines("/muscles/selected_edge", z, (0, 0, 0), "highlight_edge")
         self.highlight = self._lines("/muscles/selected", z, (0, 0, 0), "highlight")
-        self.arrow = self._lines("/model/arrow", np.zeros((3, 2, 3)), ARROW_COLOR, None, 0.012)
         self.label = s.add_label("/muscles/label", "", position=(0, 0, 0))
         self.poly = self._lines("/capacity/polygon", z, POLY_COLOR, None, 0.01, visible=False)
         self.gravity = self._lines("/capacity/gravity", np.zeros((3, 2, 3)), (0, 0, 0), None, 0.01, visible=False)
@@ -203,7 +206,6 @@ class Scene:
                     self._set(h, "position", x[bi, :3, 3])
             chain = np.concatenate([pm.joints[0], pm.link_com[0, 3:4]])  # pivot, A, K, H, HAT COM
             p3 = np.concatenate([chain, np.full((5, 1), PLANE_Z)], axis=1)
-            self._set(self.links, "points", np.stack([p3[:-1], p3[1:]], axis=1).astype(np.float32))
             com = np.array([*res.com[0], PLANE_Z + 0.02])
             coms = np.concatenate([pm.link_com[0, :4], np.full((4, 1), PLANE_Z + 0.01)], axis=1)
             self._set(self.markers, "batched_positions", np.concatenate([p3[:4], coms, com[None]]).astype(np.float32))
@@ -218,7 +220,9 @@ class Scene:
             self._set(self.muscle_edges, "points", segs + np.array([0, 0, -0.004], np.float32))
             self._set(self.muscles, "colors", np.stack([rgb, rgb], axis=1))
             self._show_selected(res, segs, owner, rgb, selected)
-            self._show_arrow(res, com, selected, limit, arrow_on and not getattr(view, "hidden", False))
+            arrow = self._arrow(res, com, selected, limit, arrow_on and not getattr(view, "hidden", False))
+            links = np.stack([p3[:-1], p3[1:]], axis=1)
+            self._set(self.links, "points", np.concatenate([links, arrow, FLOOR]).astype(np.float32))
 
     def update_pick(self):
         """The invisible click band over the muscle lines last shown."""
@@ -245,23 +249,22 @@ class Scene:
         self._set(self.label, "position", np.array([mid[0] + 0.03, mid[1], mid[2] + 0.05]))
         self._set(self.label, "text", selected)
 
-    def _show_arrow(self, res, com, selected, limit, on):
+    def _arrow(self, res, com, selected, limit, on):
+        """The arrow's three strokes (3, 2, 3); hidden: collapsed to a point inside the COM marker."""
         v = None
         if on and selected in res.muscles:
             m = res.muscles.index(selected)
             v = np.array([res.progression[0, m], res.support[0, m]])
         n = np.linalg.norm(v) if v is not None else 0.0
         if not n > 0:
-            self._set(self.arrow, "visible", False)
-            return
+            return np.broadcast_to(com, (3, 2, 3))
         d = v / n * min(0.4, 0.4 * n / max(limit, 1e-12))
         tip = com[:2] + d
         u = d / (np.linalg.norm(d) + 1e-12)
         w = np.array([-u[1], u[0]])
         hs = 0.04
         pts = [(com[:2], tip), (tip, tip - hs * u + hs * 0.5 * w), (tip, tip - hs * u - hs * 0.5 * w)]
-        self._set(self.arrow, "points", np.array([[[*a, com[2]], [*b, com[2]]] for a, b in pts], np.float32))
-        self._set(self.arrow, "visible", True)
+        return np.array([[[*a, com[2]], [*b, com[2]]] for a, b in pts], np.float32)
 
     def show_polygon(self, segments, gravity, label_at, text):
         """The capacity polygon: (V, 2, 3) segments, gravity arrow (3, 2, 3) and label; None hides them."""

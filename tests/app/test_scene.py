@@ -200,3 +200,23 @@ def test_muscle_segments_of_every_muscle_at_once_and_none_across_muscles():
     p = pts[0].astype(np.float32)
     assert np.array_equal(owner, [0, 0, 0, 1])  # a: 0-1, 1-2, 2-3; b: 4-5; c (6) and d (7): one point each
     assert np.array_equal(segs, np.stack([p[[0, 1, 2, 4]], p[[1, 2, 3, 5]]], axis=1))
+
+
+def test_links_arrow_and_floor_are_one_line_node(gait2354):
+    """The 4-link chain, the COM-acceleration arrow and the floor: one line node (software WebGL pays two
+    draw calls per line node), per-vertex coloured from creation; a hidden arrow collapses into the COM."""
+    from explorer.app.scene import ARROW_COLOR, FLOOR, LINK_COLOR
+    from explorer.figures.colors import srgb_to_linear
+
+    st, client, sc = setup(gait2354)
+    links = client.scene.nodes["/model/links"]
+    assert "/model/arrow" not in client.scene.nodes and "/floor" not in client.scene.nodes
+    assert links.colors.shape == (8, 2, 3)
+    assert (links.colors[0, 0] == srgb_to_linear(LINK_COLOR)).all() and (links.colors[4, 0] == srgb_to_linear(ARROW_COLOR)).all()
+    sc.show(st.view, arrow_on=True)
+    pts = links.points
+    assert np.allclose(pts[7], FLOOR[0])
+    com = np.array([*st.view.result.com[0]])
+    assert np.allclose(pts[4, 0, :2], com) and np.linalg.norm(pts[4, 1] - pts[4, 0]) > 0.01  # the arrow's shaft
+    sc.show(st.view, arrow_on=False)
+    assert np.allclose(links.points[4:7, :, :2], com) and np.allclose(links.points[7], FLOOR[0])
