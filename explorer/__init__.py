@@ -7,18 +7,19 @@
     res.support, res.progression                       # (N, muscles) m s^-2 N^-1
 """
 
-from explorer.errors import InputError, ModelError
 from explorer.dynamics.compiled_model import CompiledModel, compiled_model
 from explorer.dynamics.evaluation import Options, Result, evaluate, evaluate_batches, right_side_muscles
-from explorer.paths.geometry import PathGeometry, path_geometry
 from explorer.dynamics.grid import momentum_transfer_grid
-from explorer.osim.model import Model
-from explorer.osim.loading import load_model
-from explorer.osim.reader import read_osim
 from explorer.dynamics.posture import INITIAL_POSTURE, OPENSIM_COLUMNS, POSTURE_COLUMNS, opensim_angles, sagittal_angles
+from explorer.errors import InputError, ModelError
+from explorer.osim.loading import load_model
+from explorer.osim.model import Model
+from explorer.osim.reader import read_osim
+from explorer.paths.geometry import PathGeometry, path_geometry
 
 __all__ = [
-    "InputError", "ModelError", "Model", "CompiledModel", "compiled_model", "Options", "Result", "evaluate", "evaluate_batches", "load_model", "read_osim",
+    "InputError", "ModelError", "Model", "CompiledModel", "compiled_model", "Options", "Result", "evaluate",
+    "evaluate_batches", "load_model", "read_osim",
     "momentum_transfer_grid", "right_side_muscles", "opensim_angles", "sagittal_angles",
     "INITIAL_POSTURE", "OPENSIM_COLUMNS", "POSTURE_COLUMNS", "PathGeometry", "path_geometry",
 ]

@@ -5,8 +5,9 @@ temporary folder and read there by a child process (a clean fork of a small serv
 finish within `seconds` or is killed: a file crafted to be slow or memory-hungry costs the server
 nothing that lasts. The model (holding the uploaded bytes, for the 3D check's OpenSim), its meshes (read
 while the folder exists, each confined to it or the bundled geometry, see explorer.osim.meshes) and the
-notes on what was skipped come back; the folder is removed as soon as the child is done. Identical uploads share one result: an LRU cache keyed by the
-content's SHA-256, bounded in entries (a hit comes back under the name it was uploaded with this time).
+notes on what was skipped come back; the folder is removed as soon as the child is done. Identical
+uploads share one result: an LRU cache keyed by the content's SHA-256, bounded in entries (a hit comes back
+under the name it was uploaded with this time).
 """
 
 from __future__ import annotations

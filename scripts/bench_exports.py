@@ -14,12 +14,11 @@ import time
 import numpy as np
 
 import explorer
-from explorer.figures import outlines
-from explorer.trials import trial
-from explorer.figures import animation
+from explorer.analyses.quantities import QUANTITIES
+from explorer.figures import animation, outlines
 from explorer.figures import charts as figures
 from explorer.figures import sagittal_figure as sagittal
-from explorer.analyses.quantities import QUANTITIES
+from explorer.trials import trial
 
 
 def load():

@@ -13,11 +13,11 @@ import argparse
 import json
 from pathlib import Path
 
-from explorer.osim.meshes import MESH_DIR, read_vtp, save_npz
-from explorer.osim.loading import BUNDLED, bundled_path
-from explorer.osim.reader import read_osim
-from explorer.osim.json_form import to_json
 from explorer.dynamics.sagittal_model import sagittal_model
+from explorer.osim.json_form import to_json
+from explorer.osim.loading import BUNDLED, bundled_path
+from explorer.osim.meshes import MESH_DIR, read_vtp, save_npz
+from explorer.osim.reader import read_osim
 
 ROOT = Path(__file__).resolve().parent.parent
 # The credit line each converted model carries (assets/CREDITS.md has the full text).

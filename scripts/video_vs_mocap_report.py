@@ -15,10 +15,8 @@ import numpy as np
 import pandas as pd
 
 import explorer
-from explorer.trials import agreement
-from explorer.trials import phases
-from explorer.trials import trial
 from explorer.dynamics.posture import OPENSIM_COLUMNS
+from explorer.trials import agreement, phases, trial
 
 MOCAP = "opencap_sts_mocap"
 VIDEOS = {"opencap_sts_video_mono": "OpenCap monocular", "opencap_sts_video_wham": "WHAM"}

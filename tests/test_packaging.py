@@ -12,7 +12,6 @@ import pytest
 import explorer
 from explorer.osim.loading import ASSETS, BUNDLED, bundled_osim
 from explorer.trials.trial import DEFAULT_TRIAL, SYNTHETIC_TRIAL
-
 from tests.support import ROOT, free_port
 
 

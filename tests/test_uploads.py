@@ -136,7 +136,6 @@ def test_uploaded_model_can_be_3d_checked_and_leaves_no_file(tmpdir_watch, gait2
     from dataclasses import replace
 
     from explorer.analyses import check3d as opensim3d
-
     from tests.support import opensim_or_skip
 
     opensim_or_skip()

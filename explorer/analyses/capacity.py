@@ -18,8 +18,8 @@ from functools import lru_cache
 
 import numpy as np
 
-from explorer.errors import InputError
 from explorer.analyses.groups import GROUPS
+from explorer.errors import InputError
 from explorer.osim.model import ActiveForceLength, Model, Muscle
 
 # OpenSim's default maximum pennation angle, acos(0.1): where the fixed-width model stops shortening.

@@ -13,9 +13,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from explorer.analyses import capacity
-from explorer.errors import InputError
 from explorer.analyses.joint_accelerations import UNIT as ACCELERATION_UNIT  # rad s^-2 N^-1: a joint's angular acceleration
 from explorer.analyses.joint_accelerations import induced_acceleration
+from explorer.errors import InputError
 
 MOMENT_AXES = ("hip", "knee", "ankle", "lumbar")  # the order of Result.moment_arms[..., k]
 POTENTIAL_UNIT = "10\u207b\u00b3 m s\u207b\u00b2 N\u207b\u00b9"

@@ -7,11 +7,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from explorer.analyses import capacity
-from explorer.errors import InputError
-from explorer.dynamics.evaluation import Options, Result, evaluate
-from explorer.dynamics.grid import momentum_transfer_grid
 from explorer.analyses.groups import GROUPS, combine
 from explorer.analyses.quantities import lookup
+from explorer.dynamics.evaluation import Options, Result, evaluate
+from explorer.dynamics.grid import momentum_transfer_grid
+from explorer.errors import InputError
 
 QUANTITIES = ("support", "progression", "support capacity", "progression capacity")
 

@@ -9,6 +9,7 @@ import logging
 
 import numpy as np
 from PIL import Image
+
 from explorer.figures import muscle_paths
 
 log = logging.getLogger("explorer.app")
@@ -105,8 +106,8 @@ def overlay(width: int, height: int, limit: float | None, label: str = "", unit:
     import matplotlib as mpl
     from matplotlib.colors import Normalize
 
-    from explorer.figures.colors import CMAP_NAME
     from explorer.figures.charts import new_figure
+    from explorer.figures.colors import CMAP_NAME
 
     dpi = 100.0 * height / 1080.0
     fig = new_figure(width / dpi, height / dpi, dpi=dpi)

@@ -14,11 +14,11 @@ import numpy as np
 import viser
 import viser.transforms as tf
 
-from explorer.figures.colors import srgb_to_linear, to_rgb
-from explorer.app.viser_door import send
-from explorer.app.joint_arcs import SEGMENTS as _ARC_SEGMENTS
 from explorer.app.camera import CameraFraming
+from explorer.app.joint_arcs import SEGMENTS as _ARC_SEGMENTS
 from explorer.app.view_geometry import PLANE_Z, band, band_instances, nearest_segment, sagittal_muscles, unit_sphere
+from explorer.app.viser_door import send
+from explorer.figures.colors import srgb_to_linear, to_rgb
 
 PICK_WIDTH = 0.03  # m: the invisible clickable band along each muscle line
 PICK_TOLERANCE = 0.03  # m: a click farther than this from every muscle line selects nothing

@@ -12,11 +12,10 @@ from pathlib import Path
 import viser
 
 import explorer
-from explorer.teaching.classroom import Classroom
-
 from explorer.app import memory, validation, viser_door
 from explorer.app.cache import Caches
 from explorer.app.tab import Tab
+from explorer.teaching.classroom import Classroom
 
 log = logging.getLogger("explorer.app")
 UPDATE_WORKERS = 2  # posture updates of every tab share these threads (the machine has 2 cores)

@@ -28,10 +28,9 @@ import numpy as np
 import explorer
 from explorer.analyses.groups import GROUPS, model_muscle
 from explorer.analyses.quantities import QUANTITIES, Quantity
-
-from explorer.figures.colors import symmetric_limit
 from explorer.app.state_session import SessionMixin
 from explorer.app.state_teaching import TeachingMixin
+from explorer.figures.colors import symmetric_limit
 
 log = logging.getLogger("explorer.app")
 

@@ -16,9 +16,8 @@ from __future__ import annotations
 from pathlib import Path
 
 from explorer.analyses.quantities import QUANTITIES
-from explorer.teaching import lesson_writer, lessons
+from explorer.teaching import lesson_values, lesson_writer, lessons
 from explorer.teaching.classroom import SharedView
-from explorer.teaching import lesson_values
 
 
 class TeachingMixin:

@@ -28,7 +28,7 @@ from explorer.app import viser_door
 log = logging.getLogger("explorer.app")
 BUSY_AFTER = 4  # uploads of one tab waiting or being read; more are answered "busy" at once
 _workers = ThreadPoolExecutor(max_workers=2, thread_name_prefix="upload")  # app/uploads reads 2 at once
-_tabs: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()  # tab state -> its Uploads
+_tabs: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()  # tab state -> its Uploads
 _tabs_lock = threading.Lock()
 
 

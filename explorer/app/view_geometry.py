@@ -5,8 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from explorer.osim.meshes import body_meshes
 from explorer.figures import muscle_paths
+from explorer.osim.meshes import body_meshes
 
 PLANE_Z = 0.2  # the 4-link model is drawn in this sagittal plane, in front of the right leg (camera at +Z)
 CAMERA_FOV = np.radians(40.0)

@@ -11,7 +11,6 @@ from pathlib import Path
 from explorer.dynamics.posture import MAX_ANGLE_DEG
 from explorer.errors import InputError
 
-
 # What argparse should read as a negative number, not an option: -20, -1e3, -.5, -inf, -nan.
 _NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*(e[-+]?\d+)?|\.\d+(e[-+]?\d+)?|inf(inity)?|nan)$", re.IGNORECASE)
 

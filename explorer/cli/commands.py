@@ -13,17 +13,16 @@ from pathlib import Path
 
 import numpy as np
 
-from explorer.cli.generic import (cmd_report, evaluate_generic,
-                                   generic_for, generic_json, print_generic_table)
-from explorer.cli.session import cmd_session
 from explorer.cli.arguments import _check_folder, _Parser  # noqa: F401 (_Parser: where it was)
+from explorer.cli.generic import cmd_report, evaluate_generic, generic_for, generic_json, print_generic_table
 from explorer.cli.parser import build_parser
+from explorer.cli.session import cmd_session
 from explorer.cli.trial_commands import _print_phases, cmd_compare_trials, cmd_trial  # noqa: F401
-from explorer.errors import InputError, ModelError
 from explorer.dynamics.evaluation import Options, Result, evaluate
+from explorer.dynamics.posture import OPENSIM_COLUMNS, POSTURE_COLUMNS
+from explorer.errors import InputError, ModelError
 from explorer.osim.loading import load_model
 from explorer.paths.muscles import MOMENT_ARM_COORDINATES
-from explorer.dynamics.posture import OPENSIM_COLUMNS, POSTURE_COLUMNS
 
 EXIT_BAD_INPUT = 2
 
@@ -134,8 +133,7 @@ def cmd_grid(args) -> None:
 
     from tqdm import tqdm
 
-    from explorer.dynamics import grid
-    from explorer.dynamics import streaming
+    from explorer.dynamics import grid, streaming
 
     writer = streaming.TableWriter(args.out)  # checks the name, the folder and pyarrow first
     model = load_model(args.model)  # and the model, before any worker starts

@@ -118,8 +118,8 @@ def main(argv=None, prog: str = "explorer serve") -> int:
             return 2
     lesson = None
     if a.lesson:
-        from explorer.teaching import lessons
         from explorer.analyses.quantities import QUANTITIES
+        from explorer.teaching import lessons
 
         try:
             lesson = lessons.read_lesson(a.lesson, muscles=explorer.right_side_muscles(model), quantities=QUANTITIES)

@@ -6,24 +6,19 @@ arms -> the 4-link model at that posture -> M, J, R -> M^-1 R and J M^-1 R.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import dataclass, field
-from typing import Iterator
 
 import numpy as np
 
-from explorer.paths import distinct_poses
-from explorer.paths import kinematics
-from explorer.paths import muscles
-from explorer.dynamics import planar
-from explorer.dynamics import potentials
-from explorer.dynamics import posture
+from explorer.dynamics import planar, posture, potentials
 from explorer.dynamics import sagittal_model as sagittal
 from explorer.dynamics.compiled_model import CompiledModel, as_compiled, right_side_muscles  # noqa: F401
 from explorer.dynamics.contact import Contact
 from explorer.errors import InputError
 from explorer.memo import per_instance
 from explorer.osim.model import Model
-
+from explorer.paths import distinct_poses, kinematics, muscles
 
 # From this many postures on (a grid, not a trial), muscle geometry is computed per distinct joint
 # pose: the same numbers, far fewer poses.

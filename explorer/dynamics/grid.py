@@ -3,8 +3,8 @@ and its long-table form (one row per posture and muscle)."""
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import dataclass
-from typing import Iterator
 
 import numpy as np
 

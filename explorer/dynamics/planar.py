@@ -19,14 +19,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from explorer.jit import jit
-from explorer.dynamics.contact import PIVOTS, Contact
+from explorer.dynamics.contact import Contact
+from explorer.dynamics.sagittal_model import HEEL_BODY, TOE_BODY, sagittal_model
 from explorer.errors import ModelError
-from explorer.paths.kinematics import Poses, Skeleton
+from explorer.jit import jit
+from explorer.memo import per_instance
 from explorer.osim.meshes import body_meshes
 from explorer.osim.model import Model
-from explorer.dynamics.sagittal_model import HEEL_BODY, TOE_BODY, sagittal_model
-from explorer.memo import per_instance
+from explorer.paths.kinematics import Poses, Skeleton
 
 LINK_NAMES = ("foot", "shank", "thigh", "HAT")
 JOINT_NAMES = ("pivot", "A", "K", "H")

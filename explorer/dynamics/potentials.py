@@ -12,8 +12,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from explorer.jit import jit
 from explorer.dynamics.contact import Contact
+from explorer.jit import jit
 
 # Index of hip, knee, ankle, lumbar in a (..., 4) moment-arm array (muscles.MOMENT_ARM_COORDINATES).
 HIP, KNEE, ANKLE, LUMBAR = range(4)

@@ -28,12 +28,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from explorer.paths import kinematics
-from explorer.errors import ModelError
-from explorer.paths.kinematics import Poses, Skeleton
-from explorer.osim.model import Model
 from explorer.dynamics.posture import OPENSIM_COLUMNS, SagittalMapping, opensim_angles, sagittal_angles
+from explorer.errors import ModelError
 from explorer.memo import per_instance
+from explorer.osim.model import Model
+from explorer.paths import kinematics
+from explorer.paths.kinematics import Poses, Skeleton
 
 # The bodies the 4-link model is built from (Delp's and Rajagopal's names): the root body of each
 # leg link (its joint: ankle, knee, hip), the HAT's pelvis and torso, the foot's heel and toe bodies.
@@ -202,7 +202,7 @@ def model_coordinates(sm: SagittalModel, postures_deg: np.ndarray, iterations: i
 
 
 # Solved ankles kept per model (a slider that moves theta3 or the tilt asks the same again).
-_SOLVED: "weakref.WeakKeyDictionary[SagittalModel, dict[tuple, float]]" = weakref.WeakKeyDictionary()
+_SOLVED: weakref.WeakKeyDictionary[SagittalModel, dict[tuple, float]] = weakref.WeakKeyDictionary()
 _CACHE_UP_TO = 1000  # distinct keys per call; a larger batch is solved whole, uncached
 _CACHE_SIZE = 200_000
 

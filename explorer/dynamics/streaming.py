@@ -5,14 +5,14 @@ from __future__ import annotations
 
 import concurrent.futures as cf
 import os
+from collections.abc import Iterator
 from pathlib import Path
-from typing import Iterator
 
 import numpy as np
 
 from explorer.dynamics import grid
-from explorer.errors import InputError
 from explorer.dynamics.evaluation import Options, evaluate
+from explorer.errors import InputError
 from explorer.osim.loading import load_model
 
 PARQUET_NEEDS = "writing .parquet needs pyarrow: pip install 'explorer[parquet]' (or pyarrow), or use .csv"

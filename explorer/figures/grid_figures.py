@@ -4,7 +4,6 @@ saves them."""
 from __future__ import annotations
 
 from explorer.analyses.quantities import QUANTITIES
-
 from explorer.figures import charts as figures
 
 AXES = ("theta1", "theta2", "theta3", "pelvic_tilt")

@@ -8,9 +8,9 @@ from dataclasses import dataclass
 import numpy as np
 from matplotlib.colors import Normalize
 
-from explorer.figures.colors import CMAP_NAME
-from explorer.figures.charts import rc_style, new_figure
 from explorer.figures import muscle_paths
+from explorer.figures.charts import new_figure, rc_style
+from explorer.figures.colors import CMAP_NAME
 
 BONE_FACE, BONE_EDGE = "#efe6d4", "#8a7a5a"
 

@@ -9,7 +9,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from explorer.analyses.groups import groups_for, model_muscle
-
 from explorer.figures import charts as figures
 
 # Figure 4 of the paper: A) rectus femoris, B) gluteus maximus, C) long head of the biceps femoris.

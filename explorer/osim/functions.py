@@ -13,7 +13,15 @@ import numpy as np
 
 from explorer.errors import ModelError
 from explorer.osim.splines import (  # noqa: F401  (the splines are functions of this module too)
-    GCVSpline, NaturalCubicSpline, SimmSpline, _check_knots, _CubicPieces, gcv_spline, natural_cubic_spline, simm_spline)
+    GCVSpline,
+    NaturalCubicSpline,
+    SimmSpline,
+    _check_knots,
+    _CubicPieces,
+    gcv_spline,
+    natural_cubic_spline,
+    simm_spline,
+)
 
 
 @dataclass(frozen=True)

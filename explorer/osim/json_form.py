@@ -7,9 +7,22 @@ from pathlib import Path
 
 import numpy as np
 
-from explorer.osim import functions as fn
 from explorer.errors import ModelError
-from explorer.osim.model import Mesh, WrapCylinder, Body, Coordinate, TransformAxis, Joint, PathPoint, PathWrap, ActiveForceLength, Muscle, CoordinateCoupler, Model
+from explorer.osim import functions as fn
+from explorer.osim.model import (
+    ActiveForceLength,
+    Body,
+    Coordinate,
+    CoordinateCoupler,
+    Joint,
+    Mesh,
+    Model,
+    Muscle,
+    PathPoint,
+    PathWrap,
+    TransformAxis,
+    WrapCylinder,
+)
 from explorer.osim.validation import validate
 
 

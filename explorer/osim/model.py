@@ -14,10 +14,6 @@ from dataclasses import dataclass, field
 import numpy as np
 
 
-
-
-
-
 @dataclass(frozen=True)
 class Mesh:
     file: str

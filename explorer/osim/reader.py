@@ -13,13 +13,12 @@ from pathlib import Path
 import numpy as np
 from defusedxml import ElementTree as SafeET  # refuses entity expansion and external entities
 
+from explorer.errors import ModelError
 from explorer.osim import functions as fn
 from explorer.osim import joints as osim_joints
-from explorer.errors import ModelError
-from explorer.osim.model import Mesh, WrapCylinder, Body, Coordinate, TransformAxis, Joint, CoordinateCoupler, Model
+from explorer.osim.model import Body, Coordinate, CoordinateCoupler, Joint, Mesh, Model, TransformAxis, WrapCylinder
 from explorer.osim.reader_muscles import MuscleReading
 from explorer.osim.validation import validate
-
 
 _FUNCTION_TAGS = {"Constant", "LinearFunction", "SimmSpline", "NaturalCubicSpline", "GCVSpline",
                   "PiecewiseLinearFunction", "MultiplierFunction", "PolynomialFunction"}

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from explorer.osim.model import PathPoint, PathWrap, ActiveForceLength, Muscle
+from explorer.osim.model import ActiveForceLength, Muscle, PathPoint, PathWrap
 
 _WRAP_METHODS = {"hybrid", "midpoint", "axial"}
 _SUPPORTED_POINTS = {"PathPoint", "ConditionalPathPoint", "MovingPathPoint"}

@@ -64,7 +64,7 @@ class _CubicPieces:
     is_constant = False
 
 
-def simm_spline(x, y) -> "SimmSpline":
+def simm_spline(x, y) -> SimmSpline:
     """OpenSim's SimmSpline: a cubic spline whose end third derivatives come from divided
     differences (Forsythe, Malcolm & Moler), linear with the end slope outside the knots."""
     x = np.asarray(x, dtype=float)
@@ -118,7 +118,7 @@ class SimmSpline(_CubicPieces):
     pass
 
 
-def natural_cubic_spline(x, y) -> "NaturalCubicSpline":
+def natural_cubic_spline(x, y) -> NaturalCubicSpline:
     """OpenSim 4.6 registers `NaturalCubicSpline` as an alias of SimmSpline (checked with
     `OpenSimObject.newInstanceOfType`), so it is the same spline, not a zero-curvature one."""
     s = simm_spline(x, y)

@@ -4,14 +4,13 @@ values than there are postures. The same numbers as the direct computation, gath
 
 from __future__ import annotations
 
-
 import numpy as np
 
 from explorer.jit import jit
-from explorer.paths.kinematics import Poses, Skeleton, _moves, enforce_couplers, forward_kinematics
-from explorer.osim.model import Muscle
-from explorer.paths.muscles import PathSet, muscle_geometry, path_set
 from explorer.memo import per_instance
+from explorer.osim.model import Muscle
+from explorer.paths.kinematics import Poses, Skeleton, _moves, enforce_couplers, forward_kinematics
+from explorer.paths.muscles import PathSet, muscle_geometry, path_set
 
 
 @per_instance

@@ -14,10 +14,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from explorer.jit import jit
 from explorer.errors import ModelError
-from explorer.osim.functions import (Constant, GCVSpline, LinearFunction, MultiplierFunction, PiecewiseLinearFunction,
-                                    PolynomialFunction, _CubicPieces)
+from explorer.jit import jit
+from explorer.osim.functions import (
+    Constant,
+    GCVSpline,
+    LinearFunction,
+    MultiplierFunction,
+    PiecewiseLinearFunction,
+    PolynomialFunction,
+    _CubicPieces,
+)
 
 CUBIC, POLYNOMIAL, PIECES = range(3)
 WIDTH = 8  # coefficients a row: a GCVSpline is of degree 7 at most

@@ -20,9 +20,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from explorer.errors import InputError
-from explorer.paths.kinematics import Poses, Skeleton, default_coordinates, enforce_couplers, forward_kinematics, skeleton, twist_columns
 from explorer.osim.model import Model
 from explorer.paths.distinct_poses import spanned_groups
+from explorer.paths.kinematics import Poses, Skeleton, default_coordinates, enforce_couplers, forward_kinematics, skeleton, twist_columns
 from explorer.paths.muscles import PathSet, Pull, moment_arms, path_set, pull
 
 
@@ -109,7 +109,7 @@ def coordinate_values(model: Model, values: dict) -> np.ndarray:
         arrays[name] = a
     sizes = {len(a) for a in arrays.values()} - {1}
     if len(sizes) > 1:
-        raise InputError(f"coordinates have different numbers of values: "
+        raise InputError("coordinates have different numbers of values: "
                          + ", ".join(f"{k}={len(a)}" for k, a in arrays.items()))
     n = sizes.pop() if sizes else 1
     q = default_coordinates(sk, n)

@@ -20,9 +20,9 @@ import numpy as np
 
 from explorer.errors import ModelError
 from explorer.jit import jit
-from explorer.paths.function_table import FunctionTable, function_table, function_value
-from explorer.osim.model import Joint, Model
 from explorer.memo import per_instance
+from explorer.osim.model import Joint, Model
+from explorer.paths.function_table import FunctionTable, function_table, function_value
 
 
 def skew(v: np.ndarray) -> np.ndarray:

@@ -14,11 +14,11 @@ from functools import cached_property
 import numpy as np
 
 from explorer.jit import jit
+from explorer.memo import per_instance
+from explorer.osim.model import Muscle
 from explorer.paths.function_table import function_table, function_value
 from explorer.paths.kinematics import Poses, Skeleton, coupling, enforce_couplers, twist_columns
-from explorer.osim.model import Muscle
 from explorer.paths.wrap.wrapping import WrapPlan, wrap_path_geometry, wrap_plans
-from explorer.memo import per_instance
 
 # The coordinates of the paper's moment arms, in the order of every (..., 4) moment-arm array.
 MOMENT_ARM_COORDINATES = ("hip_flexion_r", "knee_angle_r", "ankle_angle_r", "lumbar_extension")

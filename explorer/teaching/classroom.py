@@ -14,9 +14,9 @@ import hmac
 import logging
 import secrets
 import threading
+from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
-from typing import Callable
 
 from explorer.dynamics.evaluation import Options
 from explorer.teaching.class_results import clean_label

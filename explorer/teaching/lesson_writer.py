@@ -10,7 +10,7 @@ from __future__ import annotations
 from dataclasses import replace
 
 from explorer.teaching import lessons
-from explorer.teaching.lessons import FIELDS, PLACEHOLDER, POSTURE_KEYS, LessonError, Lesson, Predict, Step
+from explorer.teaching.lessons import FIELDS, PLACEHOLDER, POSTURE_KEYS, Lesson, LessonError, Predict, Step
 
 
 def placeholders(muscle: str) -> tuple[str, ...]:

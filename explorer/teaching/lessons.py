@@ -15,12 +15,12 @@ from pathlib import Path
 
 import numpy as np
 
-from explorer.errors import InputError
-from explorer.dynamics.evaluation import Options
 from explorer.analyses.joint_accelerations import JOINTS
-from explorer.osim.loading import ASSETS
-from explorer.dynamics.contact import PIVOTS
 from explorer.analyses.quantities import QUANTITIES
+from explorer.dynamics.contact import PIVOTS
+from explorer.dynamics.evaluation import Options
+from explorer.errors import InputError
+from explorer.osim.loading import ASSETS
 
 LESSONS_DIR = ASSETS / "lessons"
 POSTURE_KEYS = ("theta0", "theta1", "theta2", "theta3", "pelvic_tilt")

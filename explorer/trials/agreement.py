@@ -17,9 +17,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from explorer.dynamics.evaluation import Options, evaluate
+from explorer.dynamics.posture import OPENSIM_COLUMNS, opensim_angles, sagittal_angles
 from explorer.trials.figure4 import WINDOWS
 from explorer.trials.phases import EVENTS, Repetitions, normalise
-from explorer.dynamics.posture import OPENSIM_COLUMNS, opensim_angles, sagittal_angles
 from explorer.trials.trial import Trial, repetitions
 
 MATCH_TOLERANCE_S = 1.0  # seat-offs further apart than this are different repetitions

@@ -13,8 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
-from explorer.errors import InputError
 from explorer.analyses.groups import groups_for, model_muscle
+from explorer.errors import InputError
 from explorer.trials.phases import EVENTS, Repetitions, normalise
 
 # Figure 4 of the paper (rectus femoris, gluteus maximus, biceps femoris long head) and the two

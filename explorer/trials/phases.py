@@ -31,8 +31,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from explorer.errors import InputError
 from explorer.dynamics.posture import opensim_angles
+from explorer.errors import InputError
 
 EVENTS = ("onset", "seat_off", "momentum_transfer_end", "standing")
 PHASES = ("flexion momentum", "momentum transfer", "extension")

@@ -16,11 +16,11 @@ from pathlib import Path
 
 import numpy as np
 
+from explorer.dynamics.posture import OPENSIM_COORDINATES, POSTURE_COLUMNS, as_postures, sagittal_angles
 from explorer.errors import InputError
 from explorer.osim.loading import ASSETS
 from explorer.trials import recording
 from explorer.trials.phases import Repetitions, com_over_foot, find_repetitions, rate_hz
-from explorer.dynamics.posture import OPENSIM_COORDINATES, POSTURE_COLUMNS, as_postures, sagittal_angles
 
 TRIALS_DIR = ASSETS / "trials"
 # The default demo: one person rising five times from a chair, marker-based motion capture (OpenCap

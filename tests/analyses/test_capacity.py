@@ -11,7 +11,6 @@ from explorer.analyses import capacity
 from explorer.errors import InputError
 from explorer.osim.loading import ASSETS
 from explorer.osim.model import ActiveForceLength
-
 from tests.support import opensim_or_skip, random_postures
 
 LAI_OSIM = ASSETS / "osim" / "LaiUhlrich2022.osim"

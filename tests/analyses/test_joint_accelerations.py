@@ -6,7 +6,6 @@ import pytest
 import explorer
 from explorer.analyses import joint_accelerations as ja
 from explorer.dynamics.posture import INITIAL_POSTURE
-
 from tests.support import random_postures
 
 OPTIONS = [dict(), dict(welded_foot=True), dict(bilateral=True), dict(pivot="C"), dict(pivot="T")]

@@ -4,9 +4,7 @@ import numpy as np
 import pytest
 
 import explorer
-from explorer.analyses import capacity
-from explorer.analyses import quantities
-from explorer.analyses import whatif
+from explorer.analyses import capacity, quantities, whatif
 
 
 def test_every_quantity_from_the_result(gait2354):

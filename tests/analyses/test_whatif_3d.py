@@ -7,8 +7,7 @@ import explorer
 from explorer.analyses import check3d as opensim3d
 from explorer.analyses import whatif
 from explorer.errors import InputError
-
-from tests.support import opensim_or_skip, bundled_osim
+from tests.support import bundled_osim, opensim_or_skip
 
 
 def test_change_absolute_and_percent():

@@ -1,14 +1,12 @@
 """explorer/app/gui_images.py: an image reaches the browser as viser sends it; the handle keeps no pixels."""
 
-import socket
 
 import numpy as np
 import pytest
-
-from tests.support import free_port
 import viser
 
 from explorer.app import gui_images
+from tests.support import free_port
 
 
 @pytest.fixture(scope="module")

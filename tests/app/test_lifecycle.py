@@ -13,13 +13,11 @@ import time
 
 import pytest
 
-from tests.support import free_port
-
-from tests.support.viser_ws import run_isolated
-
 import explorer
 from explorer.app import memory
 from explorer.osim.loading import bundled_osim
+from tests.support import free_port
+from tests.support.viser_ws import run_isolated
 
 THETA1 = "\u03b81"
 ATTACKERS = 10

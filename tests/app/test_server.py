@@ -6,15 +6,12 @@ import socket
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import pytest
 
-from tests.support.viser_ws import run_isolated
-
 from explorer.app.server import BadHost, PortInUse, _check_port
-
 from tests.support import ROOT
+from tests.support.viser_ws import run_isolated
 
 
 def _time_wait_port() -> int:
@@ -82,7 +79,6 @@ def _wait_serving(p, timeout=60.0) -> str:
 
 def test_launch_restarts_at_once_on_the_same_port(tmp_path):
     """A browser-like client connected, the server stopped: the next launch.py on that port serves at once."""
-    import asyncio
 
     import viser
 

@@ -11,15 +11,14 @@ import pytest
 
 import explorer
 from explorer.analyses import joint_accelerations as ja
-from explorer.teaching import lessons
+from explorer.analyses.explain import parse_number
 from explorer.app.cache import Caches
 from explorer.app.panels.classroom import histogram_text, poll_text, status_text
 from explorer.app.panels.joint_accelerations import table_markdown
 from explorer.app.state import TabState
+from explorer.teaching import lesson_values, lessons
 from explorer.teaching.classroom import Status
-from explorer.analyses.explain import parse_number
 from explorer.teaching.predict_reveal import Poll
-from explorer.teaching import lesson_values
 
 
 def make(model):

@@ -10,13 +10,12 @@ import re
 
 import pytest
 
-from tests.support import free_port
-from tests.support.viser_ws import run_isolated
-
 import explorer
 from explorer.app import upload_answers
 from explorer.app.view_geometry import sagittal_muscles
 from explorer.osim.loading import bundled_osim
+from tests.support import free_port
+from tests.support.viser_ws import run_isolated
 
 UPLOAD = "Upload .osim"
 THETA1 = "\u03b81"

@@ -3,19 +3,16 @@
 from __future__ import annotations
 
 import asyncio
-import socket
 import subprocess
 import sys
-from pathlib import Path
 from types import SimpleNamespace
 
 import pytest
 
+from explorer.app.validation import problem
+from tests.support import ROOT, free_port
 from tests.support.viser_ws import run_isolated
 
-from explorer.app.validation import problem
-
-from tests.support import free_port, ROOT
 NAN, INF = float("nan"), float("inf")
 
 

@@ -8,7 +8,6 @@ import pandas as pd
 import pytest
 
 import explorer
-
 from tests.support import ROOT, run_cli
 
 

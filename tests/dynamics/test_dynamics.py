@@ -7,7 +7,6 @@ import numpy as np
 import pytest
 
 import explorer
-
 from tests.support import random_postures
 
 OPTIONS = [dict(), dict(welded_foot=True), dict(bilateral=True), dict(pivot="C"), dict(pivot="T")]

@@ -6,14 +6,11 @@ import numpy as np
 import pytest
 
 import explorer
-from explorer.dynamics import grid
-from explorer.paths import kinematics
-from explorer.paths import muscles
-from explorer.dynamics import posture
+from explorer.dynamics import grid, posture
 from explorer.dynamics import sagittal_model as sagittal
 from explorer.dynamics.evaluation import GROUPED_FROM
 from explorer.figures import muscle_paths
-
+from explorer.paths import kinematics, muscles
 from tests.support import random_postures
 
 

@@ -8,9 +8,7 @@ import numpy as np
 import pytest
 
 import explorer
-from explorer.dynamics import grid
-from explorer.dynamics import posture
-
+from explorer.dynamics import grid, posture
 from tests.support import ROOT, run_cli
 
 

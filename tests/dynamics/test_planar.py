@@ -7,9 +7,8 @@ import pytest
 
 import explorer
 from explorer.osim.loading import ASSETS
-
-from tests.support import opensim_or_skip, random_postures
 from tests.dynamics.test_dynamics import _chain_positions, _rigid_hat
+from tests.support import opensim_or_skip, random_postures
 
 
 @pytest.fixture(scope="module")

@@ -6,12 +6,11 @@ import numpy as np
 import pytest
 
 import explorer
-from explorer.paths import kinematics
 from explorer.dynamics import posture
 from explorer.dynamics import sagittal_model as sagittal
 from explorer.errors import ModelError
 from explorer.osim.loading import ASSETS
-
+from explorer.paths import kinematics
 from tests.support import opensim_or_skip, random_postures
 
 LAI_OSIM = ASSETS / "osim" / "LaiUhlrich2022.osim"
@@ -140,8 +139,8 @@ def test_opencap_file_for_laiuhlrich_is_read_with_its_own_signs(lai):
     ("subject01_walk1_ik.mot", "LaiUhlrich2022", "knee_angle_r is -17 deg"),
 ])
 def test_a_file_for_another_model_is_refused_in_one_line(file, model_name, message):
-    from explorer.trials import trial
     from explorer.errors import InputError
+    from explorer.trials import trial
 
     with pytest.raises(InputError, match=message) as e:
         trial.read_trial(TRIALS / file, explorer.load_model(model_name))
@@ -149,8 +148,8 @@ def test_a_file_for_another_model_is_refused_in_one_line(file, model_name, messa
 
 
 def test_a_file_missing_a_sagittal_coordinate_names_it(tmp_path, lai):
-    from explorer.trials import trial
     from explorer.errors import InputError
+    from explorer.trials import trial
 
     src = (TRIALS / "opencap_sts_mocap_LaiUhlrich2022.mot").read_text().replace("lumbar_extension", "lumbar_ext")
     f = tmp_path / "renamed.mot"

@@ -8,11 +8,11 @@ import time
 
 import numpy as np
 import pytest
+from conftest import open_page, start_server
+from helpers import body, derived_angles, image_of_size, open_folder, slider_values, wait_change, wait_text
 
-from conftest import ROOT, open_page, start_server
 from explorer.osim.loading import bundled_osim
 from explorer.trials.trial import TRIALS_DIR
-from helpers import body, derived_angles, image_of_size, open_folder, slider_values, wait_change, wait_text
 
 WALK_IK = str(TRIALS_DIR / "subject01_walk1_ik.mot")
 GAIT2392_OSIM = str(bundled_osim("gait2392"))

@@ -5,10 +5,8 @@ from __future__ import annotations
 import io
 
 import numpy as np
-from PIL import Image
-
 from helpers import canvas_png, open_folder
-
+from PIL import Image
 
 
 def download(page, button, timeout=90000):

@@ -10,7 +10,6 @@ import time
 
 import numpy as np
 import pytest
-
 from conftest import free_port
 from helpers import canvas_png, press_slider, slider_values, wait_change
 

@@ -8,12 +8,9 @@ import sys
 import time
 
 import numpy as np
-import pytest
+from conftest import ROOT, free_port, open_page
+from helpers import canvas_png, derived_angles, image_srcs, open_folder, press_slider, set_slider_number, slider_values, wait_change
 from PIL import Image
-
-from conftest import ROOT, free_port, open_page, start_server
-from helpers import (canvas_png, derived_angles, image_srcs, open_folder, press_slider, set_slider_number, slider_values,
-                     wait_change)
 
 
 def test_bad_model_is_one_line_exit_2():

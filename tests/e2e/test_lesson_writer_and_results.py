@@ -8,7 +8,6 @@ import io
 import subprocess
 
 import pytest
-
 from conftest import open_page, start_server
 from helpers import derived_angles, open_folder, set_slider_number
 

@@ -10,12 +10,10 @@ from __future__ import annotations
 import logging
 import os
 import statistics
-import tempfile
 import threading
 import time
 
 import pytest
-
 from conftest import CHROMIUM, CHROMIUM_ARGS, free_port
 from helpers import derived_angles, set_slider_number
 

@@ -11,7 +11,6 @@ import subprocess
 import time
 
 import pytest
-
 from conftest import open_page, start_server
 from helpers import derived_angles, open_folder, set_slider_number, slider_values
 
@@ -114,8 +113,8 @@ def test_wrong_code_does_not_present(classroom):
 def test_three_lessons_load_and_step(browser_context, server, tmp_path):
     import explorer
     from explorer.analyses import explain
-    from explorer.teaching import lesson_values, lessons
     from explorer.dynamics.posture import opensim_angles
+    from explorer.teaching import lesson_values, lessons
 
     pg = open_page(browser_context, server["url"])
     try:

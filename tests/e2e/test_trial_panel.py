@@ -5,8 +5,9 @@ from __future__ import annotations
 
 import re
 
-from explorer.trials.trial import TRIALS_DIR
 from helpers import body, image_of_size, open_folder, wait_change, wait_text
+
+from explorer.trials.trial import TRIALS_DIR
 
 SQUAT = TRIALS_DIR / "opencap_squat_mocap.mot"
 

@@ -8,10 +8,9 @@ import pytest
 from PIL import Image
 
 import explorer
-from explorer.figures import outlines
-from explorer.trials import trial
-from explorer.figures import animation
 from explorer.analyses.quantities import QUANTITIES
+from explorer.figures import animation, outlines
+from explorer.trials import trial
 
 
 def test_gif_plan_plays_in_real_time_at_most_25_fps():

@@ -7,8 +7,8 @@ import pytest
 import shapely
 
 import explorer
-from explorer.figures import outlines
 from explorer.figures import charts as figures
+from explorer.figures import outlines
 from explorer.figures import sagittal_figure as sagittal
 
 

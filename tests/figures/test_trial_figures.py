@@ -3,8 +3,8 @@
 import numpy as np
 
 import explorer
-from explorer.trials import trial
 from explorer.figures import trial_figures as trial_view
+from explorer.trials import trial
 
 
 def test_timeline_and_notes_of_the_real_trial(gait2354):

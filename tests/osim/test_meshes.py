@@ -11,8 +11,8 @@ import pytest
 
 import explorer
 from explorer.osim import meshes
-from explorer.osim.meshes import GEOMETRY_DIR, MeshRefused, body_meshes, confined, read_capped, read_vtp
 from explorer.osim.loading import bundled_osim
+from explorer.osim.meshes import GEOMETRY_DIR, MeshRefused, body_meshes, confined, read_capped, read_vtp
 
 FEMUR = "<mesh_file>femur_r.vtp</mesh_file>"
 

@@ -5,11 +5,9 @@ import numpy as np
 import pytest
 
 import explorer
-from explorer.paths import kinematics
-from explorer.paths import muscles
 from explorer.errors import ModelError
-
-from tests.support import opensim_or_skip, random_postures, bundled_osim
+from explorer.paths import kinematics, muscles
+from tests.support import bundled_osim, opensim_or_skip, random_postures
 from tests.support.synthetic import model_xml
 
 

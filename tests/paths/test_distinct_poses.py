@@ -4,10 +4,8 @@ import numpy as np
 import pytest
 
 import explorer
-from explorer.paths import distinct_poses
-from explorer.paths import kinematics
-from explorer.paths import muscles
 from explorer.dynamics.compiled_model import compiled_model
+from explorer.paths import distinct_poses, kinematics, muscles
 
 
 def _grid_coordinates(model, n=1500):

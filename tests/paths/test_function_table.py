@@ -4,8 +4,8 @@
 import numpy as np
 import pytest
 
-from explorer.osim import functions as fn
 from explorer.errors import ModelError
+from explorer.osim import functions as fn
 from explorer.paths.function_table import function_table, function_value
 
 KNOTS_X = np.array([-1.2, -0.4, 0.1, 0.9, 1.7])

@@ -5,11 +5,9 @@ import numpy as np
 import pytest
 
 import explorer
-from explorer.paths import kinematics
-from explorer.paths import muscles
 from explorer.dynamics.evaluation import right_side_muscles
-
-from tests.support import REFERENCE, opensim_or_skip, random_postures, bundled_osim
+from explorer.paths import kinematics, muscles
+from tests.support import REFERENCE, bundled_osim, opensim_or_skip, random_postures
 
 TOL = 1e-6  # m: the bar; the measured agreement is ~1e-15
 

@@ -71,7 +71,7 @@ class ViserClient:
         if self._task is not None:
             try:
                 await asyncio.wait_for(self._task, 5.0)
-            except (asyncio.TimeoutError, Exception):  # noqa: BLE001
+            except (TimeoutError, Exception):  # noqa: BLE001
                 self._task.cancel()
 
     async def send(self, msg: dict):

@@ -7,9 +7,8 @@ import pytest
 
 import explorer
 from explorer.analyses.quantities import QUANTITIES
-from explorer.teaching import lesson_writer, lessons
+from explorer.teaching import lesson_values, lesson_writer, lessons
 from explorer.teaching.lessons import LessonError, Predict
-from explorer.teaching import lesson_values
 
 
 def _same(a, b):

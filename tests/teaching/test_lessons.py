@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 
 import explorer
-from explorer.teaching import lessons
-from explorer.teaching.lessons import LessonError
 from explorer.analyses.quantities import QUANTITIES
-from explorer.teaching import lesson_values
+from explorer.teaching import lesson_values, lessons
+from explorer.teaching.lessons import LessonError
+
 MINIMAL = {"title": "T", "steps": [{"posture": {"theta1": 0, "theta2": 90, "theta3": -90, "pelvic_tilt": 0},
                                     "quantity": "Support potential", "muscle": "soleus_r", "caption": "c"}]}
 

@@ -10,13 +10,10 @@ import pandas as pd
 import pytest
 
 import explorer
-from explorer.trials import agreement
-from explorer.trials import phases
-from explorer.trials import trial
-from explorer.trials import figure4 as f4
 from explorer.errors import InputError
+from explorer.trials import agreement, phases, trial
+from explorer.trials import figure4 as f4
 from explorer.trials.trial import TRIALS_DIR
-
 from tests.support import ROOT, run_cli
 
 WALK = TRIALS_DIR / "subject01_walk1_ik.mot"

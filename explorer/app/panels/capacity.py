@@ -7,11 +7,10 @@ import numpy as np
 
 from explorer.analyses import capacity
 from explorer.analyses.groups import combine, groups_for
-
 from explorer.app import gui_images
-from explorer.figures import livebars
 from explorer.app.jobs import Latest
 from explorer.app.view_geometry import PLANE_Z
+from explorer.figures import livebars
 
 POLY_SCALE = 0.01  # m drawn per m s^-2 of COM acceleration
 GRAVITY = 9.81

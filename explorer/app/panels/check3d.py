@@ -8,7 +8,6 @@ import numpy as np
 
 from explorer.analyses import check3d as opensim3d
 from explorer.analyses.groups import combine
-
 from explorer.app.jobs import in_background
 
 log = logging.getLogger("explorer.app")

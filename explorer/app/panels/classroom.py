@@ -6,10 +6,10 @@ presenter's view to a follower's state through the state's methods."""
 
 from __future__ import annotations
 
-from explorer.teaching.predict_reveal import ANSWERS, Poll
-from explorer.teaching.classroom import SharedView
 from explorer.analyses.quantities import QUANTITIES
 from explorer.teaching.class_results import new_label, shares_markdown, to_csv
+from explorer.teaching.classroom import SharedView
+from explorer.teaching.predict_reveal import ANSWERS, Poll
 
 DEFAULT_QUESTION = "Which muscle will have the largest value here?"
 

@@ -7,7 +7,6 @@ from functools import lru_cache
 import numpy as np
 
 from explorer.analyses.quantities import QUANTITIES
-
 from explorer.figures import charts as figures
 
 

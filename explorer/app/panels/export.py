@@ -13,12 +13,12 @@ import time
 from pathlib import Path
 
 from explorer.app import exporting, exports_folder
+from explorer.app.exports_folder import export_name, trial_export_name
+from explorer.app.view_geometry import CAMERA_FOV, PLANE_Z, meshes_for
 from explorer.figures import animation
 from explorer.figures import charts as figures
 from explorer.figures import sagittal_figure as sagittal
-from explorer.app.exports_folder import export_name, trial_export_name
 from explorer.figures.grid_figures import figure, grid_for
-from explorer.app.view_geometry import CAMERA_FOV, PLANE_Z, meshes_for
 
 log = logging.getLogger("explorer.app")
 

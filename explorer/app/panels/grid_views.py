@@ -6,12 +6,11 @@ from __future__ import annotations
 import numpy as np
 
 from explorer.analyses.quantities import QUANTITIES
-
 from explorer.app import gui_images
+from explorer.app.jobs import Latest
 from explorer.figures import charts as figures
 from explorer.figures import livebars
 from explorer.figures.grid_figures import AXES, figure, grid_for
-from explorer.app.jobs import Latest
 
 AXIS_CHOICES = {"\u03b81": "theta1", "\u03b82": "theta2", "\u03b83": "theta3", "pelvic tilt": "pelvic_tilt"}
 AXIS_LABEL = {v: k for k, v in AXIS_CHOICES.items()}

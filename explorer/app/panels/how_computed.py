@@ -6,7 +6,6 @@ from __future__ import annotations
 import json
 
 from explorer.analyses import explain
-
 from explorer.app.jobs import Latest
 
 HIDDEN = "*Hidden until the reveal.*"

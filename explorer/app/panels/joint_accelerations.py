@@ -5,7 +5,6 @@ from __future__ import annotations
 
 from explorer.analyses import joint_accelerations as ja
 from explorer.analyses.explain import format_number
-
 from explorer.app.jobs import Latest
 from explorer.app.joint_arcs import arcs
 from explorer.app.view_geometry import PLANE_Z

@@ -6,9 +6,8 @@ from __future__ import annotations
 from functools import lru_cache
 from pathlib import Path
 
-from explorer.teaching import lessons
-
 from explorer.app.upload_answers import answer_uploads
+from explorer.teaching import lessons
 
 NONE = "(choose a lesson)"
 

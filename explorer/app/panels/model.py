@@ -7,12 +7,11 @@ from pathlib import Path
 
 import explorer
 from explorer import uploads
-from explorer.dynamics.contact import PIVOT_NAMES
-
 from explorer.analyses.subject import compare_to_generic, generic_model_of
-from explorer.app.jobs import Latest
 from explorer.app import sessions
+from explorer.app.jobs import Latest
 from explorer.app.upload_answers import answer_uploads
+from explorer.dynamics.contact import PIVOT_NAMES
 
 log = logging.getLogger("explorer.app")
 MODELS = {"gait2354 (default)": "gait2354", "gait2392": "gait2392", "LaiUhlrich2022 (OpenCap)": "LaiUhlrich2022"}

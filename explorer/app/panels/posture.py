@@ -4,9 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from explorer.dynamics.grid import TABLE1
-
 from explorer.app.state import DEFAULT, PRESETS
+from explorer.dynamics.grid import TABLE1
 
 SLIDERS = (("theta1", "\u03b81 shank (deg)"), ("theta2", "\u03b82 thigh (deg)"), ("theta3", "\u03b83 HAT (deg)"),
            ("pelvic_tilt", "Pelvic tilt (deg)"))

@@ -13,7 +13,6 @@ from pathlib import Path
 import numpy as np
 
 from explorer import uploads
-
 from explorer.app import gui_images, sessions
 from explorer.app.generic_overlay import GENERIC, GenericOverlay
 from explorer.app.upload_answers import answer_uploads

@@ -7,10 +7,8 @@ import time
 
 import numpy as np
 
-from explorer.analyses import capacity
-from explorer.analyses import whatif
+from explorer.analyses import capacity, whatif
 from explorer.analyses.groups import groups_for
-
 from explorer.app.jobs import Latest, in_background
 
 HINT = "Pin a posture as A, then move the sliders (B)."

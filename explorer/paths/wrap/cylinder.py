@@ -18,8 +18,8 @@ from __future__ import annotations
 import numpy as np
 
 from explorer.jit import jit
-from explorer.paths.wrap.vec import _add, _cross, _dot, _scale, _sub, _unit
 from explorer.paths.wrap.spiral import spiral
+from explorer.paths.wrap.vec import _add, _cross, _dot, _scale, _sub, _unit
 
 # WrapObject::WrapAction
 NO_WRAP, INSIDE_RADIUS, WRAPPED, MANDATORY_WRAP = 0, 1, 2, 3

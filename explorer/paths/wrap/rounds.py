@@ -13,8 +13,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from explorer.paths.wrap.cylinder import INSIDE_RADIUS, MANDATORY_WRAP, NO_WRAP, WRAPPED, wrap_cylinder
 from explorer.jit import jit
+from explorer.paths.wrap.cylinder import INSIDE_RADIUS, MANDATORY_WRAP, NO_WRAP, WRAPPED, wrap_cylinder
 from explorer.paths.wrap.vec import _distance
 
 MAX_ROUNDS = 8  # OpenSim's iterations over two or more wrap objects

@@ -6,7 +6,6 @@ import pytest
 
 import explorer
 from explorer.errors import InputError
-
 from tests.support import REFERENCE, opensim_or_skip
 
 TOL = 1e-6  # m: the bar (measured: ~1e-14, the gastrocnemii included)
@@ -112,8 +111,7 @@ def test_path_geometry_inputs(lai):
 
 
 def test_gait_models_take_no_wrapping_stage(gait2354, gait2392):
-    from explorer.paths import kinematics
-    from explorer.paths import muscles
+    from explorer.paths import kinematics, muscles
 
     for model in (gait2354, gait2392):
         sk = kinematics.skeleton(model)
@@ -179,8 +177,7 @@ def _synthetic_wrapped(quadrant: str, two: bool) -> str:
 @pytest.mark.parametrize("quadrant", ["all", "+x", "-x", "y", "-y", "+z", "-z"])
 def test_live_opensim_every_quadrant_one_and_two_cylinders(tmp_path, quadrant):
     osim = opensim_or_skip()
-    from explorer.paths import kinematics
-    from explorer.paths import muscles
+    from explorer.paths import kinematics, muscles
 
     q = np.random.default_rng(0).uniform(-1.9, 1.9, (30, 3))
     wrt = ("q1", "q2", "q3")
