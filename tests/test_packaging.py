@@ -3,7 +3,7 @@
 import shutil
 import subprocess
 import sys
-import time
+import threading
 import tomllib
 import urllib.request
 
@@ -60,16 +60,19 @@ def test_a_wheel_installed_from_a_clone_serves_the_explorer_from_any_folder(tmp_
     port = free_port()
     p = subprocess.Popen([str(exe), "serve", "--port", str(port), "--exports", str(tmp_path / "exports")], cwd="/",
                          stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    watchdog = threading.Timer(180, p.kill)  # a server that never says it serves ends the loop below
+    watchdog.start()
     try:
-        deadline, page = time.time() + 120, ""
-        while time.time() < deadline and p.poll() is None:
-            try:
-                page = urllib.request.urlopen(f"http://127.0.0.1:{port}/", timeout=2).read(2000).decode()
+        # the line is printed once the App is built (viser answers a little before): wait for it, then the page
+        lines = []
+        for line in p.stdout:
+            lines.append(line)
+            if "serving at" in line:
                 break
-            except OSError:
-                time.sleep(0.5)
-        assert "<html" in page.lower(), p.stdout.read() if p.poll() is not None else "no page within 120 s"
+        assert f"serving at http://127.0.0.1:{port}/" in "".join(lines), "".join(lines)[-2000:]
+        page = urllib.request.urlopen(f"http://127.0.0.1:{port}/", timeout=30).read(2000).decode()
+        assert "<html" in page.lower()
     finally:
+        watchdog.cancel()
         p.terminate()
-        out = p.communicate(timeout=30)[0]
-    assert f"serving at http://127.0.0.1:{port}/" in out
+        p.communicate(timeout=30)
