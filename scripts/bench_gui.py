@@ -24,6 +24,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "tests" / "e2e"))
+sys.path.insert(0, str(ROOT))  # conftest imports tests.support
 
 from conftest import CHROMIUM, CHROMIUM_ARGS, free_port  # noqa: E402
 

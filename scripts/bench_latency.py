@@ -31,6 +31,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "tests" / "e2e"))
+sys.path.insert(0, str(ROOT))  # conftest imports tests.support
 
 from conftest import CHROMIUM, CHROMIUM_ARGS, free_port  # noqa: E402
 

@@ -114,7 +114,15 @@ def test_first_screen_holds_sliders_legend_and_a_live_heatmap(browser_context, a
     tab = this_tab(app, before)
     try:
         pg.wait_for_function(f"() => ({HEATMAP_JS})().length === 1", timeout=30000)
-        heat = pg.evaluate(HEATMAP_JS)[0]
+        # measured as a person sees it: once the panel stops moving (images and text still landing shift it)
+        heat, deadline = pg.evaluate(HEATMAP_JS)[0], time.time() + 20
+        while time.time() < deadline:
+            pg.wait_for_timeout(1000)
+            now = pg.evaluate(HEATMAP_JS)[0]
+            settled = (now["top"], now["height"]) == (heat["top"], heat["height"])
+            heat = now  # the latest image: the key press below must change it
+            if settled:
+                break
         assert heat["top"] >= 0 and heat["bottom"] <= 900 and heat["height"] > 200, heat
         assert pg.evaluate("() => document.scrollingElement.scrollTop") == 0
         for label in ("\u03b81", "\u03b82", "\u03b83", "Pelvic tilt"):
