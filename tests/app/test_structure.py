@@ -1,11 +1,11 @@
 """The GUI's structure, checked statically: imports flow one way, modules stay small, panels stay apart."""
 
-import ast
 from pathlib import Path
 
 import pytest
 
-from tests.support import ROOT  # noqa: E402
+from tests import test_layers as layers
+from tests.support import ROOT
 
 APP = ROOT / "explorer" / "app"
 MAX_LINES = 320
@@ -17,22 +17,8 @@ def modules():
 
 
 def imports_of(path: Path, name: str) -> set[str]:
-    """explorer.app modules this one imports (relative imports resolved)."""
-    pkg = name.rsplit(".", 1)[0] if not path.name == "__init__.py" else name
-    out = set()
-    for node in ast.walk(ast.parse(path.read_text())):
-        if isinstance(node, ast.ImportFrom):
-            base = node.module or ""
-            if node.level:
-                parts = pkg.split(".")[: len(pkg.split(".")) - node.level + 1]
-                base = ".".join(parts + ([base] if base else []))
-            targets = [base] + [f"{base}.{a.name}" for a in node.names]
-        elif isinstance(node, ast.Import):
-            targets = [a.name for a in node.names]
-        else:
-            continue
-        out.update(t for t in targets if t.startswith("explorer.app"))
-    return out
+    """explorer.app modules this one imports (relative imports resolved: tests/test_layers.py's reading)."""
+    return {t for t in layers.imports_of(path, name) if t.startswith("explorer.app")}
 
 
 def graph():
