@@ -126,14 +126,8 @@ class ModelPanel:
             self.info.content = f"**{name} was not loaded:** {msg}\n\nStill using **{Path(still).stem}**."
             raise
         label = f"{Path(up.name).stem} (uploaded)"
-        self.models[label], self.names[label] = model, up.name
-        self._silent = True
-        try:
-            if label not in self.pick.options:
-                self.pick.options = tuple(self.pick.options) + (label,)
-            self.pick.value = label
-        finally:
-            self._silent = False
+        self.names[label] = up.name
+        self._add_model(label, model)
         skipped = f"; {len(up.notes)} mesh(es) skipped: {up.notes[0]}" if up.notes else ""
         return f"{len(model.muscles)} muscles{skipped}"
 
