@@ -2,6 +2,12 @@
 COM-acceleration arrow and the capacity polygon. It owns its scene nodes, computes nothing, and sends
 only what changed since the last frame (software WebGL and a loaded server pay for every message).
 
+Line widths: on screen the lines are drawn in screen pixels (`LINE_PX`, the widths of `WIDTHS` at the
+default framing of a 900-pixel-high canvas): a world-unit viser line is two passes (a core and an
+alpha-blended antialiasing fringe) with a ray-to-segment distance per fragment, and software WebGL spent
+a quarter of a frame on the muscle lines. Exports render in world units (`world_lines`), so a figure
+of any size and aspect has the widths of `WIDTHS` in metres, as before.
+
 Muscle colours: the muscle lines are created with per-vertex colours and keep them. viser's line
 material is created once per node; created with one uniform colour, later per-vertex colours are
 multiplied with white by a shader compiled without vertex colours whenever the browser drew a frame
@@ -10,17 +16,18 @@ in between (three.js does not recompile on a `vertexColors` change): all muscles
 
 from __future__ import annotations
 
+import contextlib
+
 import numpy as np
 import viser
 import viser.transforms as tf
 
 from explorer.app.camera import CameraFraming
 from explorer.app.joint_arcs import SEGMENTS as _ARC_SEGMENTS
-from explorer.app.view_geometry import PLANE_Z, band, band_instances, nearest_segment, sagittal_muscles, unit_sphere
+from explorer.app.view_geometry import PLANE_Z, nearest_segment, sagittal_muscles, unit_sphere
 from explorer.app.viser_door import send
 from explorer.figures.colors import srgb_to_linear, to_rgb
 
-PICK_WIDTH = 0.03  # m: the invisible clickable band along each muscle line
 PICK_TOLERANCE = 0.03  # m: a click farther than this from every muscle line selects nothing
 
 BONE_COLOR = (226, 214, 190)
@@ -41,6 +48,8 @@ MARKER_RADII = np.array([0.022] * 4 + [0.018] * 4 + [0.032], np.float32)  # m: j
 # first): given linearised, the markers look exactly as the spheres of one colour each did
 MARKER_COLORS = srgb_to_linear([JOINT_COLOR] * 4 + [COM_COLOR] * 4 + [BODY_COM_COLOR])
 WIDTHS = {"links": 0.015, "muscles": 0.012, "muscle_edges": 0.017, "highlight_edge": 0.032, "highlight": 0.02}
+POLY_WIDTH = 0.01  # m: the capacity polygon, its gravity arrow and the joint-acceleration arcs
+PX_PER_M = 420.0  # screen pixels per metre at the default framing (a 900-pixel-high canvas, the body framed)
 FLOOR = np.array([[[-1.2, 0, PLANE_Z], [0.6, 0, PLANE_Z]]], np.float32)
 # The 4-link chain, the COM-acceleration arrow and the floor are one line node (four links, three arrow
 # strokes, the floor): every viser line costs software WebGL two draw calls a frame (core and antialiasing
@@ -54,6 +63,8 @@ class Scene:
         s = client.scene
         s.set_up_direction("+y")
         self._sent: dict = {}
+        self._widths: dict = {}  # line node name -> (handle, WIDTHS kind or None)
+        self.thick = 1.0
         self.bones = {}
         self.set_meshes(meshes)
         z = np.zeros((1, 2, 3), np.float32)
@@ -66,26 +77,46 @@ class Scene:
             batched_positions=np.zeros((9, 3)), batched_scales=MARKER_RADII, batched_colors=MARKER_COLORS, lod="off")
         # Each muscle over a slightly thicker dark edge set just behind it (away from the +Z camera), so
         # near-zero (white) muscles stay visible on the white background.
-        self.muscles = self.muscle_edges = self.pick = None
+        self.muscles = self.muscle_edges = None
         self._make_muscles(muscle_segments)
         self.highlight_edge = self._lines("/muscles/selected_edge", z, (0, 0, 0), "highlight_edge")
         self.highlight = self._lines("/muscles/selected", z, (0, 0, 0), "highlight")
         self.label = s.add_label("/muscles/label", "", position=(0, 0, 0))
-        self.poly = self._lines("/capacity/polygon", z, POLY_COLOR, None, 0.01, visible=False)
-        self.gravity = self._lines("/capacity/gravity", np.zeros((3, 2, 3)), (0, 0, 0), None, 0.01, visible=False)
+        self.poly = self._lines("/capacity/polygon", z, POLY_COLOR, None, visible=False)
+        self.gravity = self._lines("/capacity/gravity", np.zeros((3, 2, 3)), (0, 0, 0), None, visible=False)
         self.poly_label = s.add_label("/capacity/polygon_label", "", position=(0, 0, 0), visible=False)
-        self.arcs = [self._lines(f"/model/arc_{j}", np.zeros((ARC_SEGMENTS, 2, 3)), ARC_COLOR, None, 0.01, visible=False)
+        self.arcs = [self._lines(f"/model/arc_{j}", np.zeros((ARC_SEGMENTS, 2, 3)), ARC_COLOR, None, visible=False)
                      for j in ("ankle", "knee", "hip")]
         self.arc_labels = [s.add_label(f"/model/arc_{j}_label", "", position=(0, 0, 0), visible=False)
                            for j in ("ankle", "knee", "hip")]
-        self.thick = 1.0
         self.camera = CameraFraming(client)
         self._click_fn = None
         self._drawn = None  # (segments, owner, muscle names) of the last posture shown, for clicks
 
-    def _lines(self, name, pts, color, kind, width=None, visible=True):
-        w = WIDTHS[kind] if kind else width
-        return self.client.scene.add_line_segments(name, pts, color, thickness=w, visible=visible)
+    def _lines(self, name, pts, color, kind, visible=True):
+        h = self.client.scene.add_line_segments(name, pts, color, thickness=self._width(kind) * PX_PER_M,
+                                                thickness_units="screen", visible=visible)
+        self._widths[name] = (h, kind)
+        return h
+
+    def _width(self, kind) -> float:
+        """Metres: the line kind's width, thicker in presentation mode."""
+        return (WIDTHS[kind] if kind else POLY_WIDTH) * self.thick
+
+    def _set_widths(self, world: bool):
+        for h, kind in self._widths.values():
+            w = self._width(kind)
+            self._set(h, "thickness_units", "world" if world else "screen")
+            self._set(h, "thickness", w if world else w * PX_PER_M)
+
+    @contextlib.contextmanager
+    def world_lines(self):
+        """Inside: every line in world units (metres), as an export renders them; screen pixels after."""
+        self._set_widths(True)
+        try:
+            yield
+        finally:
+            self._set_widths(False)
 
     # ------------------------------------------------------------ change-only property updates
     def _set(self, handle, prop, value):
@@ -100,33 +131,24 @@ class Scene:
     def _make_muscles(self, segments: int):
         """The muscle lines, one buffer of `segments` segments for the model (its length never changes),
         created with per-vertex colours (see the module docstring)."""
-        for h in (self.muscles, self.muscle_edges, self.pick):
+        for h in (self.muscles, self.muscle_edges):
             if h is not None:
                 h.remove()
+                self._widths.pop(h.name, None)
         n = max(int(segments), 1)
         z = np.zeros((n, 2, 3), np.float32)
         self.muscle_edges = self._lines("/muscles/edges", z, (70, 70, 70), "muscle_edges")
         self.muscles = self._lines("/muscles/all", z, np.full((n, 2, 3), 128, np.uint8), "muscles")
-        # viser lines take no clicks; meshes do: a fully transparent band on each segment, just in front, as
-        # instances of one batched mesh (a hover outlines the one segment under the pointer, not all muscles)
-        pos, wxyz, scale = band_instances(z)
-        self.pick = self.client.scene.add_batched_meshes_simple(
-            "/muscles/pick", *band(PICK_WIDTH), wxyz, pos, batched_scales=scale, opacity=0.0, side="double",
-            cast_shadow=False, receive_shadow=False, lod="off")
-        live = (id(self.muscles), id(self.muscle_edges), id(self.pick))
+        live = (id(self.muscles), id(self.muscle_edges))
         self._sent = {k: v for k, v in self._sent.items() if k[0] not in live}
-        for kind in ("muscles", "muscle_edges"):
-            getattr(self, kind).thickness = WIDTHS[kind] * getattr(self, "thick", 1.0)
-        if getattr(self, "_click_fn", None) is not None:
-            self.pick.on_click(self._clicked)
 
     # ------------------------------------------------------------ clicks on muscles
     def on_muscle_click(self, fn):
-        """Call fn(muscle name) when a muscle line is clicked (viser reports clicks on scene nodes, not
-        hovers, and only on meshes, not lines: an invisible band mesh over the lines takes the click, and
-        the line nearest to the click's ray in the muscle plane is picked)."""
+        """Call fn(muscle name) when a muscle line is clicked: viser reports clicks anywhere in the scene with
+        their ray, and the line nearest to the ray in the muscle plane is picked (viser's lines take no clicks
+        of their own, and an invisible band mesh to take them cost software WebGL a pass every frame)."""
         self._click_fn = fn
-        self.pick.on_click(self._clicked)
+        self.client.scene.on_click()(self._clicked)
 
     def _clicked(self, event):
         name = self.muscle_at(event.ray_origin, event.ray_direction)
@@ -175,8 +197,7 @@ class Scene:
 
     def set_presentation(self, on: bool):
         self.thick = 1.8 if on else 1.0
-        for kind, w in WIDTHS.items():
-            self._set(getattr(self, kind), "thickness", w * self.thick)
+        self._set_widths(False)
 
     # ------------------------------------------------------------ camera (app/camera.py)
     def frame(self, lo, hi):
@@ -192,8 +213,8 @@ class Scene:
 
     # ------------------------------------------------------------ one posture
     def show(self, view, arrow_on: bool = True, pick: bool = True):
-        """Place everything at posture 0 of the view's result; colour muscles by its values. `pick`: move the
-        invisible click band too (else `update_pick` later: clicks find the muscle from the lines drawn)."""
+        """Place everything at posture 0 of the view's result; colour muscles by its values (`pick`: kept for
+        callers; clicks always find the muscle from the lines last drawn)."""
         res, selected, limit = view.result, view.selected, view.limit
         pm = res.planar
         with self.client.atomic():
@@ -211,8 +232,6 @@ class Scene:
             self._set(self.markers, "batched_positions", np.concatenate([p3[:4], coms, com[None]]).astype(np.float32))
             segs, owner = sagittal_muscles(res)
             self._drawn = (segs, owner, list(res.muscles))
-            if pick:
-                self.update_pick()
             rgb = to_rgb(view.values, limit)[owner]
             if getattr(view, "hidden", False):  # predict, then reveal: no colour gives the answer away
                 rgb = np.full_like(rgb, HIDDEN_COLOR)
@@ -223,14 +242,6 @@ class Scene:
             arrow = self._arrow(res, com, selected, limit, arrow_on and not getattr(view, "hidden", False))
             links = np.stack([p3[:-1], p3[1:]], axis=1)
             self._set(self.links, "points", np.concatenate([links, arrow, FLOOR]).astype(np.float32))
-
-    def update_pick(self):
-        """The invisible click band over the muscle lines last shown."""
-        drawn = self._drawn
-        if drawn is not None:
-            for prop, value in zip(("batched_positions", "batched_wxyzs", "batched_scales"),
-                                   band_instances(drawn[0] + np.array([0, 0, 0.003], np.float32))):
-                self._set(self.pick, prop, value)
 
     def _show_selected(self, res, segs, owner, rgb, selected):
         if selected not in res.muscles:

@@ -63,7 +63,7 @@ class Tab:
         self.panels += [ViewPanel(gui, s, r, self.scene), TrialPanel(gui, s, r, client, trial, grf),
                        CapacityPanel(gui, s, r, self.scene), WhatIfPanel(gui, s, r, client),
                        ModelPanel(gui, s, r, client), Check3DPanel(gui, s, r, client),
-                       ExportPanel(gui, s, r, client, exports_dir),
+                       ExportPanel(gui, s, r, client, exports_dir, self.scene),
                        JointAccelerationsPanel(gui, s, r, self.scene)]
         how = HowComputedPanel(gui, s, r, client)
         lessons = LessonsPanel(gui, s, r, caption, client)

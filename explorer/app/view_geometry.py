@@ -15,14 +15,15 @@ CAMERA_FOV = np.radians(40.0)
 # Software WebGL (SwiftShader, what a lab PC without a GPU draws with) pays per triangle drawn: the bones,
 # see-through and double-sided, are drawn twice per frame, and were most of the frame at 16k triangles.
 DISPLAY_KEEP = 0.1  # share of each mesh's triangles kept for display (quadric simplification) ...
-DISPLAY_MIN_FACES = 120  # ... but never fewer than this (small bones keep their shape)
+DISPLAY_MIN_FACES = 120  # ... but never fewer than this (small bones keep their shape) ...
+DISPLAY_MAX_FACES = 600  # ... nor more (a densely meshed spine or skull costs as much as the rest of a leg)
 
 
-def simplify(vertices, faces, keep=DISPLAY_KEEP, min_faces=DISPLAY_MIN_FACES):
+def simplify(vertices, faces, keep=DISPLAY_KEEP, min_faces=DISPLAY_MIN_FACES, max_faces=DISPLAY_MAX_FACES):
     """Quadric edge-collapse simplification for display (fast-simplification): about `keep` of the
-    triangles, at least `min_faces`; a mesh already that small is returned as it is."""
+    triangles, at least `min_faces` and at most `max_faces`; a mesh already that small is returned as it is."""
     faces = np.asarray(faces)
-    target = max(int(min_faces), int(round(keep * len(faces))))
+    target = max(int(min_faces), min(int(max_faces), int(round(keep * len(faces)))))
     if len(faces) <= target:
         return vertices, faces
     import fast_simplification
@@ -115,27 +116,6 @@ def sagittal_muscles(res, i=0):
     muscle = np.repeat(np.arange(len(start)), np.diff(np.append(start, pts.shape[0])))  # of each point
     seg = np.flatnonzero(muscle[:-1] == muscle[1:])  # segment (j, j + 1) inside one muscle
     return np.stack([pts[seg], pts[seg + 1]], axis=1), muscle[seg]
-
-
-def band(width):
-    """A flat band `width` metres wide along the unit x segment (z = 0): (4, 3) float32 vertices and
-    (2, 3) uint32 faces, the one shape every instance of the click band scales onto a segment."""
-    h = 0.5 * width
-    return (np.array([[0, -h, 0], [0, h, 0], [1, h, 0], [1, -h, 0]], np.float32),
-            np.array([[0, 1, 2], [0, 2, 3]], np.uint32))
-
-
-def band_instances(segs):
-    """For (S, 2, 3) segments in planes of constant z: each instance's position (its start), wxyz (a
-    turn about z onto its direction) and scale (its length along x), placing `band` on it."""
-    segs = np.asarray(segs, np.float32)
-    d = segs[:, 1, :2] - segs[:, 0, :2]
-    half = 0.5 * np.arctan2(d[:, 1], d[:, 0])
-    wxyz = np.zeros((len(segs), 4), np.float32)
-    wxyz[:, 0], wxyz[:, 3] = np.cos(half), np.sin(half)
-    scale = np.ones((len(segs), 3), np.float32)
-    scale[:, 0] = np.linalg.norm(d, axis=1)
-    return segs[:, 0].copy(), wxyz, scale
 
 
 def nearest_segment(segs, origin, direction):

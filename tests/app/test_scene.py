@@ -38,9 +38,15 @@ class FakeScene:
     def set_up_direction(self, d):
         pass
 
-    def add_line_segments(self, name, points, colors, thickness=0.01, visible=True):
+    def add_line_segments(self, name, points, colors, thickness=0.01, thickness_units="world", visible=True):
         return self._add("lines", name, points=np.asarray(points), colors=np.asarray(colors), thickness=thickness,
-                         visible=visible)
+                         thickness_units=thickness_units, visible=visible)
+
+    def on_click(self):
+        def register(fn):
+            self.clicked = fn
+            return fn
+        return register
 
     def add_mesh_simple(self, name, vertices, faces, **k):
         return self._add("mesh", name, visible=True, vertices=np.asarray(vertices), faces=np.asarray(faces), **k)
@@ -127,14 +133,14 @@ class Click:
 
 
 def test_a_click_on_a_muscle_line_selects_that_muscle(gait2354):
-    """viser lines take no clicks: an invisible band mesh over them does, and the line nearest to the
-    click's ray in the muscle plane is the muscle selected; a click off every muscle selects nothing."""
+    """viser lines take no clicks: the scene's click (anywhere, with its ray) does, and the line nearest to
+    the click's ray in the muscle plane is the muscle selected; a click off every muscle selects nothing.
+    No node is added to take the clicks (an invisible mesh would cost software WebGL a pass a frame)."""
     st, client, sc = setup(gait2354)
     sc.on_muscle_click(st.select)
     st.subscribe("view", lambda v: sc.show(v))
     st.set_posture([-20, 90, -110, -15])
-    pick = client.scene.nodes["/muscles/pick"]
-    assert pick.opacity == 0.0 and pick.batched_positions.shape == (len(client.scene.nodes["/muscles/all"].points), 3)
+    assert not any("pick" in name for name in client.scene.nodes)
     segs, owner = sagittal_muscles(st.view.result)
     u = np.linspace(0, 1, 21)[:, None, None]
     samples = (segs[None, :, 0] * (1 - u) + segs[None, :, 1] * u)  # (21, S, 3) points along every line
@@ -147,15 +153,41 @@ def test_a_click_on_a_muscle_line_selects_that_muscle(gait2354):
         at = mine[int(np.argmax(gap))]  # the point of this muscle farthest from every other muscle
         assert gap.max() > 0.01, name
         eye = np.array([at[0] + 0.3, at[1] - 0.2, at[2] + 3.0])  # an oblique ray through it
-        pick.clicked(Click(eye, (at - eye) / np.linalg.norm(at - eye)))
+        client.scene.clicked(Click(eye, (at - eye) / np.linalg.norm(at - eye)))
         assert st.selected == name
     before = st.selected
-    pick.clicked(Click((5.0, 5.0, 3.0), (0.0, 0.0, -1.0)))  # far from the body
+    client.scene.clicked(Click((5.0, 5.0, 3.0), (0.0, 0.0, -1.0)))  # far from the body
     assert st.selected == before
 
 
+def test_lines_are_screen_pixels_on_screen_and_metres_in_an_export(gait2354):
+    """On screen every line is drawn in screen pixels (one pass in software WebGL); inside world_lines (an
+    export) in metres, the widths of WIDTHS (thicker in presentation mode); back to pixels after."""
+    from explorer.app.scene import PX_PER_M, WIDTHS
+
+    st, client, sc = setup(gait2354)
+    lines = {n: node for n, node in client.scene.nodes.items() if node.kind == "lines"}
+    assert len(lines) >= 8 and all(n.thickness_units == "screen" for n in lines.values())
+    muscles = client.scene.nodes["/muscles/all"]
+    assert np.isclose(muscles.thickness, WIDTHS["muscles"] * PX_PER_M)
+    with sc.world_lines():
+        assert all(n.thickness_units == "world" for n in lines.values())
+        assert np.isclose(muscles.thickness, WIDTHS["muscles"])
+        assert np.isclose(client.scene.nodes["/model/links"].thickness, WIDTHS["links"])
+    assert all(n.thickness_units == "screen" for n in lines.values())
+    sc.set_presentation(True)
+    assert np.isclose(muscles.thickness, 1.8 * WIDTHS["muscles"] * PX_PER_M)
+    with sc.world_lines():
+        assert np.isclose(muscles.thickness, 1.8 * WIDTHS["muscles"])
+    sc.set_model(meshes_for(st.cache, st.view.result.bodies), 40)  # a new muscle buffer keeps the units
+    muscles = client.scene.nodes["/muscles/all"]
+    assert muscles.thickness_units == "screen" and np.isclose(muscles.thickness, 1.8 * WIDTHS["muscles"] * PX_PER_M)
+    with sc.world_lines():
+        assert muscles.thickness_units == "world"
+
+
 def test_nearest_segment_meets_the_plane_and_measures_in_it():
-    from explorer.app.view_geometry import band, band_instances, nearest_segment
+    from explorer.app.view_geometry import nearest_segment
 
     segs = np.array([[[0, 0, 0.2], [1, 0, 0.2]], [[0, 1, 0.2], [1, 1, 0.2]]], np.float32)
     assert np.allclose(nearest_segment(segs, (0.5, 0.9, 2.2), (0, 0, -1)), (1, 0.1))
@@ -163,18 +195,7 @@ def test_nearest_segment_meets_the_plane_and_measures_in_it():
     assert k == 0 and np.isclose(d, 0.3)
     assert nearest_segment(segs, (0.5, 0.5, 2.2), (0, 0, 1)) is None  # pointing away
     assert nearest_segment(segs, (0.5, 0.5, 2.2), (1, 0, 0)) is None  # parallel
-    v, f = band(0.02)
-    assert v.shape == (4, 3) and f.shape == (2, 3) and np.allclose(np.abs(v[:, 1]), 0.01)  # 2 cm wide
-    oblique = np.array([[[0.1, 0.2, 0.3], [0.4, 0.6, 0.3]]], np.float32)
-    for s in (segs, oblique):  # each instance of the band lies on its segment: corners at +-1 cm across it
-        pos, wxyz, scale = band_instances(s)
-        for k in range(len(s)):
-            w, z = wxyz[k, 0], wxyz[k, 3]
-            rot = np.array([[w * w - z * z, -2 * w * z, 0], [2 * w * z, w * w - z * z, 0], [0, 0, 1]])
-            corners = (v * scale[k]) @ rot.T + pos[k]
-            assert np.allclose(corners[[0, 1]].mean(axis=0), s[k, 0], atol=1e-6)
-            assert np.allclose(corners[[2, 3]].mean(axis=0), s[k, 1], atol=1e-6)
-            assert np.isclose(np.linalg.norm(corners[1] - corners[0]), 0.02, atol=1e-6)
+
 
 
 def test_bones_are_see_through_unless_made_opaque(gait2354):

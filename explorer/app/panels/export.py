@@ -5,6 +5,7 @@ the exports folder."""
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import io
 import logging
@@ -41,8 +42,10 @@ def table_csv(res) -> bytes:
 
 
 class ExportPanel:
-    def __init__(self, gui, state, report, client, exports_dir: Path):
+    def __init__(self, gui, state, report, client, exports_dir: Path, scene=None):
         self.state, self.report, self.client, self.exports_dir = state, report, client, Path(exports_dir)
+        # the 3D view's lines are drawn in screen pixels; an export renders them in metres (Scene.world_lines)
+        self._lines_for_export = scene.world_lines if scene is not None else contextlib.nullcontext
         self._animating = False
         with gui.add_folder("Export", expand_by_default=False):
             self.size = gui.add_dropdown("Size", tuple(exporting.SIZES), initial_value="1920\u00d71080")
@@ -88,8 +91,9 @@ class ExportPanel:
                                             with_close_button=False)
         t0 = time.perf_counter()
         try:
-            data = exporting.screenshot_png(self.client, w, h, self.bg.value == "transparent", points=pts,
-                                            fov=CAMERA_FOV, legend=legend, caption_text=text)
+            with self._lines_for_export():
+                data = exporting.screenshot_png(self.client, w, h, self.bg.value == "transparent", points=pts,
+                                                fov=CAMERA_FOV, legend=legend, caption_text=text)
         finally:
             note.remove()
         log.info("client %s: %dx%d PNG rendered in %.2f s", self.client.client_id, w, h, time.perf_counter() - t0)
