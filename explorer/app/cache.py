@@ -46,6 +46,7 @@ class Cache:
         self._lock = threading.Lock()
         self._building: dict = {}
         self.meshes: dict = {}  # body -> (vertices, faces) for display, or None (see view_geometry)
+        self.moving_meshes: dict = {}  # the same, lighter: drawn while the posture keeps moving
         self._strength: dict = {}  # (id(grid), strength) -> GridData with its capacities at that strength
         self._shared: OrderedDict = OrderedDict()  # key -> (owner, value), see shared()
         self._weak: dict = {}  # key -> (weak owner, weak value): older shared values, while a tab holds them

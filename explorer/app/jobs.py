@@ -96,6 +96,38 @@ class Latest:
                 return
 
 
+class AfterQuiet:
+    """Run `fn()` once, `delay` seconds after the last `request()` (a burst of requests runs it once, after
+    the burst). One worker thread per burst."""
+
+    def __init__(self, fn, delay: float, report, what: str):
+        self.fn, self.delay, self.report, self.what = fn, delay, report, what
+        self._lock = threading.Lock()
+        self._at = 0.0
+        self._busy = False
+
+    def request(self):
+        with self._lock:
+            self._at = time.monotonic() + self.delay
+            if self._busy:
+                return
+            self._busy = True
+        threading.Thread(target=self._work, daemon=True).start()
+
+    def _work(self):
+        while True:
+            with self._lock:
+                wait = self._at - time.monotonic()
+                if wait <= 0:
+                    self._busy = False
+                    break
+            time.sleep(wait)
+        try:
+            self.fn()
+        except Exception as e:  # noqa: BLE001
+            self.report(self.what, e)
+
+
 def in_background(client, button, title: str, detail: str, what: str, fn, report):
     """Run fn in a thread behind a loading notification, `button` disabled meanwhile."""
     def job():

@@ -2,11 +2,9 @@
 COM-acceleration arrow and the capacity polygon. It owns its scene nodes, computes nothing, and sends
 only what changed since the last frame (software WebGL and a loaded server pay for every message).
 
-Line widths: on screen the lines are drawn in screen pixels (`LINE_PX`, the widths of `WIDTHS` at the
-default framing of a 900-pixel-high canvas): a world-unit viser line is two passes (a core and an
-alpha-blended antialiasing fringe) with a ray-to-segment distance per fragment, and software WebGL spent
-a quarter of a frame on the muscle lines. Exports render in world units (`world_lines`), so a figure
-of any size and aspect has the widths of `WIDTHS` in metres, as before.
+Line widths: on screen in pixels (`WIDTHS` x `PX_PER_M`): a world-unit viser line is two passes (a core
+and a blended antialiasing fringe), and software WebGL spent a quarter of a frame on the lines. Exports
+render them in metres (`for_export`), so a figure of any size and aspect has the widths of `WIDTHS`.
 
 Muscle colours: the muscle lines are created with per-vertex colours and keep them. viser's line
 material is created once per node; created with one uniform colour, later per-vertex colours are
@@ -17,11 +15,12 @@ in between (three.js does not recompile on a `vertexColors` change): all muscles
 from __future__ import annotations
 
 import contextlib
+import threading
 
 import numpy as np
 import viser
-import viser.transforms as tf
 
+from explorer.app.bone_nodes import BoneNodes
 from explorer.app.camera import CameraFraming
 from explorer.app.joint_arcs import SEGMENTS as _ARC_SEGMENTS
 from explorer.app.view_geometry import PLANE_Z, nearest_segment, sagittal_muscles, unit_sphere
@@ -30,10 +29,6 @@ from explorer.figures.colors import srgb_to_linear, to_rgb
 
 PICK_TOLERANCE = 0.03  # m: a click farther than this from every muscle line selects nothing
 
-BONE_COLOR = (226, 214, 190)
-# One see-through layer: front faces only (a double-sided transparent mesh is drawn in two passes, back
-# faces then front, and software WebGL pays per triangle drawn), as opaque as the two layers of 0.55 were.
-BONE_OPACITY = 0.7
 LINK_COLOR = (40, 40, 40)
 JOINT_COLOR = (250, 250, 250)
 COM_COLOR = (20, 160, 60)
@@ -58,15 +53,18 @@ LINK_COLORS = np.repeat(srgb_to_linear([LINK_COLOR] * 4 + [ARROW_COLOR] * 3 + [(
 
 
 class Scene:
-    def __init__(self, client: viser.ClientHandle, meshes: dict, muscle_segments: int):
+    def __init__(self, client: viser.ClientHandle, meshes: dict, muscle_segments: int, moving_meshes: dict | None = None):
         self.client = client
+        # one of: a view shown, the scene rebuilt for another model, the bones settled, a checkbox applied, an
+        # export's line widths (every caller that touches the nodes holds it: they come from several threads)
+        self.lock = threading.RLock()
         s = client.scene
         s.set_up_direction("+y")
         self._sent: dict = {}
         self._widths: dict = {}  # line node name -> (handle, WIDTHS kind or None)
         self.thick = 1.0
-        self.bones = {}
-        self.set_meshes(meshes)
+        self._bones = BoneNodes(client, self._set)
+        self.set_meshes(meshes, moving_meshes)
         z = np.zeros((1, 2, 3), np.float32)
         self.links = self._lines("/model/links", np.concatenate([np.zeros((7, 2, 3), np.float32), FLOOR]),
                                  LINK_COLORS, "links")
@@ -110,13 +108,17 @@ class Scene:
             self._set(h, "thickness", w if world else w * PX_PER_M)
 
     @contextlib.contextmanager
-    def world_lines(self):
-        """Inside: every line in world units (metres), as an export renders them; screen pixels after."""
-        self._set_widths(True)
+    def for_export(self):
+        """Inside: the view as an export renders it: the full bone meshes (`settle`) and every line in world
+        units (metres); screen pixels after."""
+        with self.lock:
+            self.settle()
+            self._set_widths(True)
         try:
             yield
         finally:
-            self._set_widths(False)
+            with self.lock:
+                self._set_widths(False)
 
     # ------------------------------------------------------------ change-only property updates
     def _set(self, handle, prop, value):
@@ -165,39 +167,48 @@ class Scene:
             return None
         return names[int(owner[hit[0]])]
 
-    def set_model(self, meshes: dict, muscle_segments: int):
+    def set_model(self, meshes: dict, muscle_segments: int, moving_meshes: dict | None = None):
         """Another model: its bones and its muscle buffer."""
-        self.set_meshes(meshes)
-        self._make_muscles(muscle_segments)
+        with self.lock:
+            self.set_meshes(meshes, moving_meshes)
+            self._make_muscles(muscle_segments)
 
     # ------------------------------------------------------------ bones
-    def set_meshes(self, meshes: dict):
-        """(Re)create the bone meshes: {body: (vertices, faces) or None}, see-through (muscles run behind
-        bones and viser's lines have no depth setting to draw them on top)."""
-        for h in self.bones.values():
-            h.remove()
-        self.bones = {}
-        self._sent = {k: v for k, v in self._sent.items() if k[1] not in ("wxyz", "position")}
-        for b, m in meshes.items():
-            if m is None:
-                continue
-            self.bones[b] = self.client.scene.add_mesh_simple(
-                f"/bones/{b}", m[0], m[1], color=BONE_COLOR, opacity=BONE_OPACITY, flat_shading=False, side="front",
-                cast_shadow=False, receive_shadow=False)
+    def set_meshes(self, meshes: dict, moving_meshes: dict | None = None):
+        """(Re)create the bone meshes (app/bone_nodes.py)."""
+        with self.lock:
+            self._sent = {k: v for k, v in self._sent.items() if k[0] not in self._bones.ids()}
+            self._bones.build(meshes, moving_meshes)
+
+    @property
+    def bones(self) -> dict:
+        """{body: mesh node} of the full display set."""
+        return self._bones.full
 
     def set_bones_opaque(self, on: bool):
         """Opaque bones: no blending and no back-to-front sorting (software WebGL draws them a little
         faster), but they hide the muscles behind them."""
-        for h in self.bones.values():
-            self._set(h, "opacity", None if on else BONE_OPACITY)
+        with self.lock:
+            self._bones.set_opaque(on)
 
     def set_bones_visible(self, on: bool):
-        for h in self.bones.values():
-            self._set(h, "visible", bool(on))
+        with self.lock:
+            self._bones.set_visible(on)
+
+    @property
+    def moving(self) -> bool:
+        """True while the lighter bones are drawn (the posture moved since the last `settle`)."""
+        return self._bones.moving
+
+    def settle(self):
+        """The posture rests: the full bone meshes again, at the last posture shown."""
+        with self.lock, self.client.atomic():
+            self._bones.settle()
 
     def set_presentation(self, on: bool):
-        self.thick = 1.8 if on else 1.0
-        self._set_widths(False)
+        with self.lock:
+            self.thick = 1.8 if on else 1.0
+            self._set_widths(False)
 
     # ------------------------------------------------------------ camera (app/camera.py)
     def frame(self, lo, hi):
@@ -217,14 +228,8 @@ class Scene:
         callers; clicks always find the muscle from the lines last drawn)."""
         res, selected, limit = view.result, view.selected, view.limit
         pm = res.planar
-        with self.client.atomic():
-            x = res.body_transforms[0]
-            wxyz = tf.SO3.from_matrix(x[:, :3, :3]).wxyz  # every body at once
-            for bi, b in enumerate(res.bodies):
-                h = self.bones.get(b)
-                if h is not None:
-                    self._set(h, "wxyz", wxyz[bi])
-                    self._set(h, "position", x[bi, :3, 3])
+        with self.lock, self.client.atomic():
+            self._bones.pose(res.bodies, res.body_transforms[0])
             chain = np.concatenate([pm.joints[0], pm.link_com[0, 3:4]])  # pivot, A, K, H, HAT COM
             p3 = np.concatenate([chain, np.full((5, 1), PLANE_Z)], axis=1)
             com = np.array([*res.com[0], PLANE_Z + 0.02])
@@ -280,7 +285,7 @@ class Scene:
     def show_polygon(self, segments, gravity, label_at, text):
         """The capacity polygon: (V, 2, 3) segments, gravity arrow (3, 2, 3) and label; None hides them."""
         on = segments is not None
-        with self.client.atomic():
+        with self.lock, self.client.atomic():
             if on:
                 self._set(self.poly, "points", np.asarray(segments, np.float32))
                 self._set(self.gravity, "points", np.asarray(gravity, np.float32))
@@ -293,7 +298,7 @@ class Scene:
     def show_joint_arcs(self, segments, visible, labels):
         """Joint-acceleration arcs at A, K, H: (3, S, 2, 3) segments, (3,) visible, [(text, position)];
         None hides them."""
-        with self.client.atomic():
+        with self.lock, self.client.atomic():
             for k, (arc, lab) in enumerate(zip(self.arcs, self.arc_labels)):
                 on = segments is not None and bool(visible[k])
                 if on:

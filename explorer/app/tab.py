@@ -47,7 +47,8 @@ class Tab:
         if session is not None:  # --session: the panels list its trials and name its model
             s.load_session(session)
         res = s.view.result
-        self.scene = Scene(client, meshes_for(s.cache, res.bodies), len(sagittal_muscles(res)[0]))
+        self.scene = Scene(client, meshes_for(s.cache, res.bodies), len(sagittal_muscles(res)[0]),
+                           meshes_for(s.cache, res.bodies, moving=True))
         s.subscribe("model", self._on_model)  # the camera framing (the 3D view panel rebuilds the scene)
         s.subscribe("view", lambda _: BUDGET.moving(id(s)))  # the redraw budget paces while many tabs move
         gui = client.gui

@@ -17,6 +17,10 @@ CAMERA_FOV = np.radians(40.0)
 DISPLAY_KEEP = 0.1  # share of each mesh's triangles kept for display (quadric simplification) ...
 DISPLAY_MIN_FACES = 120  # ... but never fewer than this (small bones keep their shape) ...
 DISPLAY_MAX_FACES = 600  # ... nor more (a densely meshed spine or skull costs as much as the rest of a leg)
+# While the posture keeps moving (a slider dragged, a trial played) the bones are drawn from a lighter set,
+# and the full display meshes come back once it rests (app/panels/view3d.py): a frame's cost follows its
+# triangles, and the bones are most of them.
+MOVING_KEEP = 0.35  # share of each mesh's display triangles kept while moving (min_faces halved too)
 
 
 def simplify(vertices, faces, keep=DISPLAY_KEEP, min_faces=DISPLAY_MIN_FACES, max_faces=DISPLAY_MAX_FACES):
@@ -35,7 +39,7 @@ def simplify(vertices, faces, keep=DISPLAY_KEEP, min_faces=DISPLAY_MIN_FACES, ma
     return v, f
 
 
-def merged_body_meshes(model, body):
+def merged_body_meshes(model, body, share: float = 1.0):
     """All meshes of one body as one (vertices, faces) pair, body frame; None if it has none. Each mesh is
     simplified for display (`simplify`; the core's meshes are untouched). A mesh that cannot be read
     (missing, or refused: see explorer.osim.meshes) is left out; the others are still drawn."""
@@ -44,7 +48,8 @@ def merged_body_meshes(model, body):
         return None
     verts, faces, off = [], [], 0
     for m in ms:
-        v, f = simplify(m.vertices, m.faces)
+        v, f = simplify(m.vertices, m.faces, keep=DISPLAY_KEEP * share, min_faces=DISPLAY_MIN_FACES * min(1.0, 2 * share),
+                        max_faces=DISPLAY_MAX_FACES * share)
         verts.append(v)
         faces.append(f + off)
         off += len(v)
@@ -91,8 +96,9 @@ def framing(lo, hi, aspect=None, fov=CAMERA_FOV):
     return look, look + np.array([0.0, 0.0, d + (hi[2] - c[2])])
 
 
-def meshes_for(cache, bodies) -> dict:
-    """{body: (vertices, faces) or None} of the cache's model, computed once per body (shared, read-only)."""
+def meshes_for(cache, bodies, moving: bool = False) -> dict:
+    """{body: (vertices, faces) or None} of the cache's model, computed once per body (shared, read-only).
+    moving: the lighter set drawn while the posture keeps moving (`MOVING_KEEP` of those triangles)."""
     import explorer
 
     for b in bodies:
@@ -101,7 +107,16 @@ def meshes_for(cache, bodies) -> dict:
                 cache.meshes[b] = merged_body_meshes(cache.model, b)
             except explorer.ModelError:
                 cache.meshes[b] = None
-    return {b: cache.meshes[b] for b in bodies}
+    if not moving:
+        return {b: cache.meshes[b] for b in bodies}
+    light = cache.moving_meshes
+    for b in bodies:
+        if b not in light:
+            try:  # each mesh of the body simplified on its own, from its full resolution (thin ribs survive)
+                light[b] = None if cache.meshes[b] is None else merged_body_meshes(cache.model, b, MOVING_KEEP)
+            except explorer.ModelError:
+                light[b] = None
+    return {b: light[b] for b in bodies}
 
 
 def sagittal_muscles(res, i=0):

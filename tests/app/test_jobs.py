@@ -1,4 +1,4 @@
-"""Latest: the newest request only, after a burst settles, and paced while requests keep coming."""
+"""Latest: the newest request only, after a burst settles, and paced while requests keep coming; AfterQuiet."""
 
 from __future__ import annotations
 
@@ -36,3 +36,23 @@ def test_without_pace_every_settled_move_is_drawn():
     calls, last = _run(pace=0.0, interval=0.08, duration=0.8)
     assert calls[-1][1] == last
     assert len(calls) >= 6  # each move settles (80 ms apart, delay 20 ms): drawn after each
+
+
+def test_after_quiet_runs_once_after_a_burst_and_again_after_the_next():
+    from explorer.app.jobs import AfterQuiet
+
+    calls, errors = [], []
+    job = AfterQuiet(lambda: calls.append(time.monotonic()), 0.15, lambda what, e: errors.append(e), "test")
+    t0 = time.monotonic()
+    for _ in range(10):  # a burst 0.5 s long, requests 50 ms apart: never 0.15 s quiet
+        job.request()
+        time.sleep(0.05)
+    time.sleep(0.4)
+    assert len(calls) == 1 and calls[0] - t0 >= 0.45 + 0.15 - 0.02  # once, after the burst went quiet
+    job.request()
+    time.sleep(0.4)
+    assert len(calls) == 2 and not errors
+    bad = AfterQuiet(lambda: 1 / 0, 0.01, lambda what, e: errors.append((what, type(e))), "Bones")
+    bad.request()
+    time.sleep(0.3)
+    assert errors == [("Bones", ZeroDivisionError)]  # reported, not raised in a thread

@@ -48,8 +48,8 @@ class FakeScene:
             return fn
         return register
 
-    def add_mesh_simple(self, name, vertices, faces, **k):
-        return self._add("mesh", name, visible=True, vertices=np.asarray(vertices), faces=np.asarray(faces), **k)
+    def add_mesh_simple(self, name, vertices, faces, visible=True, **k):
+        return self._add("mesh", name, visible=visible, vertices=np.asarray(vertices), faces=np.asarray(faces), **k)
 
     def add_icosphere(self, name, **k):
         return self._add("sphere", name)
@@ -161,7 +161,7 @@ def test_a_click_on_a_muscle_line_selects_that_muscle(gait2354):
 
 
 def test_lines_are_screen_pixels_on_screen_and_metres_in_an_export(gait2354):
-    """On screen every line is drawn in screen pixels (one pass in software WebGL); inside world_lines (an
+    """On screen every line is drawn in screen pixels (one pass in software WebGL); inside for_export (an
     export) in metres, the widths of WIDTHS (thicker in presentation mode); back to pixels after."""
     from explorer.app.scene import PX_PER_M, WIDTHS
 
@@ -170,19 +170,19 @@ def test_lines_are_screen_pixels_on_screen_and_metres_in_an_export(gait2354):
     assert len(lines) >= 8 and all(n.thickness_units == "screen" for n in lines.values())
     muscles = client.scene.nodes["/muscles/all"]
     assert np.isclose(muscles.thickness, WIDTHS["muscles"] * PX_PER_M)
-    with sc.world_lines():
+    with sc.for_export():
         assert all(n.thickness_units == "world" for n in lines.values())
         assert np.isclose(muscles.thickness, WIDTHS["muscles"])
         assert np.isclose(client.scene.nodes["/model/links"].thickness, WIDTHS["links"])
     assert all(n.thickness_units == "screen" for n in lines.values())
     sc.set_presentation(True)
     assert np.isclose(muscles.thickness, 1.8 * WIDTHS["muscles"] * PX_PER_M)
-    with sc.world_lines():
+    with sc.for_export():
         assert np.isclose(muscles.thickness, 1.8 * WIDTHS["muscles"])
     sc.set_model(meshes_for(st.cache, st.view.result.bodies), 40)  # a new muscle buffer keeps the units
     muscles = client.scene.nodes["/muscles/all"]
     assert muscles.thickness_units == "screen" and np.isclose(muscles.thickness, 1.8 * WIDTHS["muscles"] * PX_PER_M)
-    with sc.world_lines():
+    with sc.for_export():
         assert muscles.thickness_units == "world"
 
 
@@ -199,7 +199,7 @@ def test_nearest_segment_meets_the_plane_and_measures_in_it():
 
 
 def test_bones_are_see_through_unless_made_opaque(gait2354):
-    from explorer.app.scene import BONE_OPACITY
+    from explorer.app.bone_nodes import BONE_OPACITY
 
     st, client, sc = setup(gait2354)
     bones = [n for name, n in client.scene.nodes.items() if name.startswith("/bones/")]
@@ -241,3 +241,38 @@ def test_links_arrow_and_floor_are_one_line_node(gait2354):
     assert np.allclose(pts[4, 0, :2], com) and np.linalg.norm(pts[4, 1] - pts[4, 0]) > 0.01  # the arrow's shaft
     sc.show(st.view, arrow_on=False)
     assert np.allclose(links.points[4:7, :, :2], com) and np.allclose(links.points[7], FLOOR[0])
+
+
+def test_lighter_bones_while_the_posture_moves_and_the_full_ones_once_it_rests(gait2354):
+    st = TabState(Caches(gait2354), gait2354, run=lambda fn: fn(), load_grid=False)
+    client, res = FakeClient(), st.view.result
+    sc = Scene(client, meshes_for(st.cache, res.bodies), len(sagittal_muscles(res)[0]),
+               meshes_for(st.cache, res.bodies, moving=True))
+    nodes = client.scene.nodes
+    full = {n.split("/")[-1]: v for n, v in nodes.items() if n.startswith("/bones/")}
+    light = {n.split("/")[-1]: v for n, v in nodes.items() if n.startswith("/bones_moving/")}
+    assert full and set(full) == set(light)
+    assert sum(len(v.faces) for v in light.values()) < 0.75 * sum(len(v.faces) for v in full.values())
+
+    def shown(nodes_):
+        return {b for b, v in nodes_.items() if v.visible}
+
+    st.subscribe("view", lambda v: sc.show(v))
+    sc.show(st.view)
+    assert shown(full) == set(full) and not shown(light) and not sc.moving
+    st.set_posture([-20, 90, -110, -15])  # a move: the lighter set, placed where the body now is
+    assert sc.moving and shown(light) == set(light) and not shown(full)
+    k = st.view.result.bodies.index("tibia_r")
+    assert np.allclose(light["tibia_r"].position, st.view.result.body_transforms[0, k, :3, 3])
+    st.select("soleus_r")  # not a move: still the lighter set
+    assert sc.moving
+    sc.settle()  # at rest: the full set, at the last posture
+    assert not sc.moving and shown(full) == set(full) and not shown(light)
+    assert np.allclose(full["tibia_r"].position, st.view.result.body_transforms[0, k, :3, 3])
+    sc.set_bones_visible(False)
+    st.set_posture([-10, 90, -110, -15])
+    assert sc.moving and not shown(full) and not shown(light)  # "Bone meshes" off: neither set
+    sc.set_bones_visible(True)
+    assert shown(light) == set(light) and not shown(full)
+    with sc.for_export():  # an export renders the full bones
+        assert not sc.moving and shown(full) == set(full) and not shown(light)

@@ -44,8 +44,9 @@ def table_csv(res) -> bytes:
 class ExportPanel:
     def __init__(self, gui, state, report, client, exports_dir: Path, scene=None):
         self.state, self.report, self.client, self.exports_dir = state, report, client, Path(exports_dir)
-        # the 3D view's lines are drawn in screen pixels; an export renders them in metres (Scene.world_lines)
-        self._lines_for_export = scene.world_lines if scene is not None else contextlib.nullcontext
+        # the 3D view's lines are drawn in screen pixels, and lighter bones while moving: an export renders the
+        # lines in metres and the full bones (Scene.for_export)
+        self._lines_for_export = scene.for_export if scene is not None else contextlib.nullcontext
         self._animating = False
         with gui.add_folder("Export", expand_by_default=False):
             self.size = gui.add_dropdown("Size", tuple(exporting.SIZES), initial_value="1920\u00d71080")

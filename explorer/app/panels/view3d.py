@@ -5,19 +5,24 @@ the state as the selected muscle.
 The scene is rebuilt for another model here, on the thread that draws the views and just before the first
 view of that model is drawn: a rebuild on the thread that changed the model (an upload worker, viser's
 callback pool) raced the drawing of the views (nodes moved while being removed, bones removed twice).
-The checkboxes that touch the scene take the same lock."""
+The checkboxes that touch the scene take the same lock (the scene's own).
+
+While the posture keeps moving the scene draws lighter bones; SETTLE_S after the last move they are the
+full display meshes again (a frame's cost follows its triangles: app/bone_nodes.py)."""
 
 from __future__ import annotations
 
-import threading
-
+from explorer.app.jobs import AfterQuiet
 from explorer.app.view_geometry import meshes_for, sagittal_muscles
+
+SETTLE_S = 0.6  # s without a move before the full bone meshes come back
 
 
 class ViewPanel:
     def __init__(self, gui, state, report, scene):
         self.state, self.scene = state, scene
-        self._lock = threading.RLock()  # one of: a view drawn, the scene rebuilt, a checkbox applied
+        self._lock = scene.lock  # one of: a view drawn, the scene rebuilt, the bones settled, a checkbox applied
+        self._settle = AfterQuiet(scene.settle, SETTLE_S, report, "Bones")
         self._model = state.view.model  # the model the scene's nodes are built for
         self.reset_view = gui.add_button("Reset view")
         self.reset_view.on_click(lambda _: report.guard("Reset view", scene.reset_view))
@@ -51,13 +56,16 @@ class ViewPanel:
             if view.model is not self._model:
                 self._rebuild(view)
             self.scene.show(view, bool(self.arrow.value))
+            if self.scene.moving:
+                self._settle.request()
 
     def _rebuild(self, view):
         """The scene's bones and muscle buffer for the view's model (before its first view is drawn)."""
         res, s = view.result, self.state
         # the tab's own cache holds the model's meshes (Caches.get of an evicted model would make them again)
         cache = s.cache if s.cache.model is view.model else s.caches.get(view.model)
-        self.scene.set_model(meshes_for(cache, res.bodies), len(sagittal_muscles(res)[0]))
+        self.scene.set_model(meshes_for(cache, res.bodies), len(sagittal_muscles(res)[0]),
+                             meshes_for(cache, res.bodies, moving=True))
         self._model = view.model
         self.scene.set_bones_visible(self.bones.value)
         self.scene.set_bones_opaque(self.opaque.value)
