@@ -4,10 +4,11 @@
 #   - the package with its test extras
 #   - OpenSim 4.6, the oracle for the live comparisons (skipped, not failed, where it cannot install)
 #
-#   bash scripts/test.sh            everything
+#   bash scripts/test.sh            everything: two pytest workers (pytest-xdist, a test file per worker at a
+#                                   time), then the tests marked `serial` (they measure time or load) alone
 #   bash scripts/test.sh --quick    all but the browser, live OpenSim and load tests (-m "not e2e and not
 #                                   opensim and not slow"); no chromium or OpenSim install
-# Any other arguments go to pytest.
+# Any other arguments go to pytest (one run, no workers).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -31,4 +32,10 @@ python -m pip install -q --disable-pip-version-check -e ".[test]"
 python -m pip install -q --disable-pip-version-check "opensim>=4.6" \
     || echo "note: opensim could not be installed here; live OpenSim comparisons will be skipped"
 python -c "import explorer.dynamics.warm"  # compile (or load) the numba loops once, before the tests
-python -m pytest -q ${args[@]+"${args[@]}"}
+if [ ${#args[@]} -gt 0 ]; then
+    exec python -m pytest -q "${args[@]}"
+fi
+status=0
+python -m pytest -q -n 2 --dist loadfile -m "not serial" || status=$?
+python -m pytest -q -m serial || status=$?
+exit $status

@@ -9,6 +9,8 @@ import pytest
 
 from explorer.app.budget import Budget
 
+pytestmark = pytest.mark.serial  # measures time or load: run alone (bash scripts/test.sh)
+
 
 def run_jobs(b, n, work_s):
     spans, order = [], []

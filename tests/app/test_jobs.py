@@ -5,7 +5,11 @@ from __future__ import annotations
 import threading
 import time
 
+import pytest
+
 from explorer.app.jobs import Latest
+
+pytestmark = pytest.mark.serial  # measures time or load: run alone (bash scripts/test.sh)
 
 
 def _run(pace, interval, duration, delay=0.02):

@@ -19,6 +19,8 @@ from explorer.osim.loading import bundled_osim
 from tests.support import free_port
 from tests.support.viser_ws import run_isolated
 
+pytestmark = pytest.mark.serial  # measures time or load: run alone (bash scripts/test.sh)
+
 THETA1 = "\u03b81"
 ATTACKERS = 10
 UPLOAD = "Upload .osim"

@@ -17,6 +17,8 @@ import pytest
 from conftest import CHROMIUM, CHROMIUM_ARGS, free_port
 from helpers import derived_angles, set_slider_number
 
+pytestmark = pytest.mark.serial  # measures time or load: run alone (bash scripts/test.sh)
+
 K = 8
 VIEWPORT = {"width": 480, "height": 360}
 BUDGET_S = 75.0  # the whole browser part on a quiet 2-core machine, hard stop (scaled by load_factor())

@@ -17,6 +17,8 @@ from helpers import body, open_folder, wait_text
 
 from explorer.trials.session import EXAMPLE_SESSION
 
+pytestmark = pytest.mark.serial  # measures time or load: run alone (bash scripts/test.sh)
+
 OPEN_BUDGET_S = 5.0
 
 
