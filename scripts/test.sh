@@ -4,8 +4,9 @@
 #   - the package with its test extras
 #   - OpenSim 4.6, the oracle for the live comparisons (skipped, not failed, where it cannot install)
 #
-#   bash scripts/test.sh            everything: two pytest workers (pytest-xdist, a test file per worker at a
-#                                   time), then the tests marked `serial` (they measure time or load) alone
+#   bash scripts/test.sh            everything: two pytest workers (pytest-xdist, work-stealing: an idle
+#                                   worker takes tests from the busy one), then alone the tests marked
+#                                   `serial` (they measure time or load)
 #   bash scripts/test.sh --quick    all but the browser, live OpenSim and load tests (-m "not e2e and not
 #                                   opensim and not slow"); no chromium or OpenSim install
 # Any other arguments go to pytest (one run, no workers).
@@ -36,6 +37,6 @@ if [ ${#args[@]} -gt 0 ]; then
     exec python -m pytest -q "${args[@]}"
 fi
 status=0
-python -m pytest -q -n 2 --dist loadfile -m "not serial" || status=$?
+python -m pytest -q -n 2 --dist worksteal -m "not serial" || status=$?
 python -m pytest -q -m serial || status=$?
 exit $status

@@ -5,8 +5,6 @@ import pytest
 
 from explorer import jit as compiled
 
-pytestmark = pytest.mark.serial  # measures time or load: run alone (bash scripts/test.sh)
-
 
 def test_falls_back_to_an_uncached_compile_where_numba_cannot_cache(monkeypatch):
     calls = []

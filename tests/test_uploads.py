@@ -13,8 +13,6 @@ import explorer
 from explorer.osim.loading import bundled_osim
 from explorer.uploads import UploadCache, read_model_upload, read_stance_upload, read_trial_upload, safe_name
 
-pytestmark = pytest.mark.serial  # measures time or load: run alone (bash scripts/test.sh)
-
 FEMUR = b"<mesh_file>femur_r.vtp</mesh_file>"
 TIBIA = b"<mesh_file>tibia_r.vtp</mesh_file>"
 
