@@ -19,8 +19,6 @@ from explorer.osim.loading import bundled_osim
 from tests.support import free_port
 from tests.support.viser_ws import run_isolated
 
-pytestmark = pytest.mark.serial  # measures time or load: run alone (bash scripts/test.sh)
-
 THETA1 = "\u03b81"
 ATTACKERS = 10
 UPLOAD = "Upload .osim"
@@ -142,6 +140,7 @@ async def _latencies(c, n, values):
 
 
 @pytest.mark.slow
+@pytest.mark.serial  # measures latency: run alone (bash scripts/test.sh)
 def test_hostile_uploads_leave_the_others_at_normal_latency(app):
     evil = _evil_osim()
 
