@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import hashlib
 import multiprocessing
+import os
 import re
 import shutil
 import tempfile
@@ -97,7 +98,22 @@ def _context():
             _ctx = multiprocessing.get_context("forkserver")
             # the readers fork from a process that holds the explorer and its compiled loops already
             _ctx.set_forkserver_preload(["explorer.uploads", "explorer.dynamics.warm"])
+            _short_socket_folder()
         return _ctx
+
+
+def _short_socket_folder():
+    """multiprocessing binds the forkserver's socket in its temp folder, made on first use in tempfile's
+    folder; an AF_UNIX path over ~107 bytes cannot be bound, and every upload would fail. Under a long
+    temp folder (a deep TMPDIR, a test runner's) that folder is made in /tmp instead."""
+    from multiprocessing import util
+
+    if len(tempfile.gettempdir()) > 60 and os.path.isdir("/tmp"):
+        old, tempfile.tempdir = tempfile.tempdir, "/tmp"
+        try:
+            util.get_temp_dir()  # made now and kept for the process
+        finally:
+            tempfile.tempdir = old
 
 
 def _model_job(path: str):

@@ -199,3 +199,22 @@ def test_session_uploads(tmpdir_watch):
         read_session_upload("s.osim", data, cache=None)
     with pytest.raises(explorer.InputError, match="over the 0 MB upload limit"):
         read_session_upload("big.zip", data, max_bytes=1000, cache=None)
+
+
+def test_an_upload_is_read_under_a_temp_folder_too_long_for_a_socket(tmp_path):
+    """multiprocessing binds the forkserver's socket in its temp folder: under a deep TMPDIR (here 170
+    characters) the socket path would pass AF_UNIX's ~107 bytes and every upload fail; it is read."""
+    import subprocess
+    import sys
+
+    deep = tmp_path / ("d" * 60) / ("e" * 60)
+    deep.mkdir(parents=True)
+    assert len(str(deep)) > 110
+    code = ("import tempfile, sys; tempfile.tempdir = sys.argv[1]\n"
+            "from explorer.osim.loading import bundled_osim\n"
+            "from explorer.uploads import read_model_upload\n"
+            "up = read_model_upload('deep.osim', bundled_osim('gait2354').read_bytes())\n"
+            "print(len(up.model.muscles))\n")
+    out = subprocess.run([sys.executable, "-c", code, str(deep)], capture_output=True, text=True, timeout=240)
+    assert out.returncode == 0, out.stderr[-800:]
+    assert int(out.stdout.split()[-1]) == len(explorer.read_osim(bundled_osim("gait2354")).muscles)
