@@ -4,8 +4,7 @@
 #   - the package with its test extras
 #   - OpenSim 4.6, the oracle for the live comparisons (skipped, not failed, where it cannot install)
 #
-#   bash scripts/test.sh            everything: three pytest workers (pytest-xdist; most tests wait on a browser or a
-#                                   server, so three keep two cores busy; work-stealing: an idle
+#   bash scripts/test.sh            everything: two pytest workers (pytest-xdist, work-stealing: an idle
 #                                   worker takes tests from the busy one), then alone the tests marked
 #                                   `serial` (they measure time or load)
 #   bash scripts/test.sh --quick    all but the browser, live OpenSim and load tests (-m "not e2e and not
@@ -38,6 +37,6 @@ if [ ${#args[@]} -gt 0 ]; then
     exec python -m pytest -q "${args[@]}"
 fi
 status=0
-python -m pytest -q -n 3 --dist worksteal -m "not serial" || status=$?
+python -m pytest -q -n 2 --dist worksteal -m "not serial" || status=$?
 python -m pytest -q -m serial || status=$?
 exit $status
