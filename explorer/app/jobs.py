@@ -43,6 +43,19 @@ class Reporter:
             return None
 
 
+def one_at_a_time(fn):
+    """`fn` for widget callbacks that read the widgets' values: viser runs each update's callback in its thread
+    pool, so two can run at once and finish out of order (an older slider value shown last, or sent back to
+    the slider being moved). Wrapped, they run one at a time, and the last to run reads the newest values."""
+    lock = threading.Lock()
+
+    def serial(*a, **k):
+        with lock:
+            return fn(*a, **k)
+
+    return serial
+
+
 PACE_S = 1.0  # while the posture keeps moving, a side-panel figure or table is redrawn at most this often
 
 

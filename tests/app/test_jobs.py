@@ -1,4 +1,5 @@
-"""Latest: the newest request only, after a burst settles, and paced while requests keep coming; AfterQuiet."""
+"""Latest: the newest request only, after a burst settles, and paced while requests keep coming; AfterQuiet;
+one_at_a_time."""
 
 from __future__ import annotations
 
@@ -60,3 +61,26 @@ def test_after_quiet_runs_once_after_a_burst_and_again_after_the_next():
     bad.request()
     time.sleep(0.3)
     assert errors == [("Bones", ZeroDivisionError)]  # reported, not raised in a thread
+
+
+def test_one_at_a_time_never_overlaps_and_returns_each_result():
+    from explorer.app.jobs import one_at_a_time
+
+    inside, most, lock = [0], [0], threading.Lock()
+
+    def work(k):
+        with lock:
+            inside[0] += 1
+            most[0] = max(most[0], inside[0])
+        time.sleep(0.01)
+        with lock:
+            inside[0] -= 1
+        return 2 * k
+
+    serial, out = one_at_a_time(work), []
+    threads = [threading.Thread(target=lambda k=k: out.append(serial(k))) for k in range(8)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert most[0] == 1 and sorted(out) == [2 * k for k in range(8)]

@@ -8,7 +8,7 @@ import numpy as np
 from explorer.analyses import capacity
 from explorer.analyses.groups import combine, groups_for
 from explorer.app import gui_images
-from explorer.app.jobs import Latest
+from explorer.app.jobs import Latest, one_at_a_time
 from explorer.app.view_geometry import PLANE_Z
 from explorer.figures import livebars
 
@@ -38,8 +38,10 @@ class CapacityPanel:
             self.group = gui.add_dropdown("Strength of", groups,
                                           initial_value="quadriceps" if "quadriceps" in groups else groups[0])
             self.pct = gui.add_slider("Strength change (%)", min=-100, max=100, step=5, initial_value=0)
+            strength = one_at_a_time(lambda _: report.guard("Strength", state.set_strength, self.group.value,
+                                                                   self.pct.value))
             for h in (self.group, self.pct):
-                h.on_update(lambda _: report.guard("Strength", state.set_strength, self.group.value, self.pct.value))
+                h.on_update(strength)
             self.show_poly = gui.add_checkbox("Acceleration polygon at the COM", False)
             self.show_poly.on_update(lambda _: self._job.request())
             self.text = gui.add_markdown("")

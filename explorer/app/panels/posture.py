@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from explorer.app.jobs import one_at_a_time
 from explorer.app.state import DEFAULT, PRESETS
 from explorer.dynamics.grid import TABLE1
 
@@ -40,7 +41,7 @@ class PosturePanel:
         for i, (key, label) in enumerate(SLIDERS):
             lo, hi = TABLE1[key]
             h = gui.add_slider(label, min=float(lo), max=float(hi), step=1.0, initial_value=float(state.posture[i]))
-            h.on_update(self._on_slider)
+            h.on_update(one_at_a_time(self._on_slider))  # an older move never lands after a newer one
             self.sliders[key] = h
         self.theta0 = gui.add_markdown(theta0_text(state.theta0))
         self.derived = gui.add_markdown(angle_table(state.view.result))

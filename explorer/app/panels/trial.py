@@ -15,6 +15,7 @@ import numpy as np
 from explorer import uploads
 from explorer.app import gui_images, sessions
 from explorer.app.generic_overlay import GENERIC, GenericOverlay
+from explorer.app.jobs import one_at_a_time
 from explorer.app.upload_answers import answer_uploads
 from explorer.figures.trial_figures import CURVE_CHOICES, curve_members, frame_phase, potentials_over_time, repetitions_note, spread_image
 from explorer.trials import figure4 as fig4
@@ -68,7 +69,7 @@ class TrialPanel:
             self.session_pick = gui.add_dropdown("Session trial", ("-",), initial_value="-", visible=False)
             self.session_pick.on_update(lambda _: self._silent or report.guard("Session trial", self._on_session_pick))
             self.frame_slider = gui.add_slider("Frame", min=0, max=1, step=1, initial_value=0)
-            self.frame_slider.on_update(self._on_frame_slider)
+            self.frame_slider.on_update(one_at_a_time(self._on_frame_slider))
             self.play = gui.add_button("Play")
             self.play.on_click(lambda _: report.guard("Play/pause", self.toggle_play))
             self.loop = gui.add_checkbox("Loop", True)
@@ -96,7 +97,7 @@ class TrialPanel:
             self.synthetic.on_click(lambda _: report.guard("Trial", self.load, trials.SYNTHETIC_TRIAL, None, True))
         for ev in ("model", "options", "selected", "display"):
             state.subscribe(ev, lambda *_: report.guard("Figure 4", self._render))
-        state.subscribe("frame", lambda f: self._show_marker())
+        state.subscribe("frame", lambda f: self._show_marker(echo=True))
         state.subscribe("session", lambda ses: report.guard("Session", self._take_session, ses))
         if state.session is not None and trial_path is None:
             self._take_session(state.session, show=False)
@@ -239,7 +240,9 @@ class TrialPanel:
         self._set_overlay(t)
         return f"{len(t.time)} frames overlaid"
 
-    def _show_marker(self):
+    def _show_marker(self, echo=False):
+        """The current frame's marker and text; `echo`: the frame changed here (playback, a presenter), so the
+        Frame slider is moved to it (never while the user's own slider is being followed)."""
         t, r = self.state.trial, self.raster
         if t is None or r is None:
             return
@@ -252,7 +255,7 @@ class TrialPanel:
         fps = f" \u00b7 last playback {n / secs:.0f} frames/s" if secs > 0.5 else ""
         self.info.content = (f"**{t.name}** \u2014 frame {f + 1}/{len(t.time)}, t = {t.time[f]:.3f} s, "
                              f"\u03b80 = {float(t.postures[f, 0]):+.1f}\u00b0{mark}{fps}")
-        if not self._dragging and int(self.frame_slider.value) != f:  # never fight the user's own slider
+        if echo and not self._dragging and int(self.frame_slider.value) != f:  # never fight the user's own slider
             self._silent = True
             try:
                 self.frame_slider.value = f
@@ -264,7 +267,7 @@ class TrialPanel:
             return
         self.playing = False
         self.play.label = "Play"
-        self._dragging = True
+        self._dragging = True  # one callback at a time (one_at_a_time): no older frame is echoed meanwhile
         try:
             self.report.guard("Frame", self.state.show_frame, int(self.frame_slider.value))
         finally:

@@ -1,0 +1,105 @@
+"""Slider moves that arrive faster than they are shown (over websockets, the server in this process): viser runs
+each update's callback in its thread pool, so two can run at once and finish out of order. The tab must end
+on the newest value, and never send an older one back to the slider the user is moving."""
+
+from __future__ import annotations
+
+import asyncio
+import time
+
+import pytest
+
+import explorer
+from explorer.app.state import TabState
+from tests.support import free_port
+from tests.support.viser_ws import run_isolated
+
+THETA1 = "\u03b81"
+
+
+@pytest.fixture()
+def app(tmp_path):
+    from explorer.app.server import App
+
+    a = App(explorer.load_model(), host="127.0.0.1", port=free_port(), exports_dir=str(tmp_path / "exports"))
+    a.cache.grid(explorer.Options())
+    yield a
+    a.server.stop()
+
+
+def client(app):
+    import viser
+
+    from tests.support.viser_ws import ViserClient
+
+    return ViserClient(f"ws://127.0.0.1:{app.server.get_port()}", viser.__version__)
+
+
+def only_tab(app):
+    (tab,) = app.tabs.values()
+    return tab
+
+
+def trial_panel(tab):
+    from explorer.app.panels.trial import TrialPanel
+
+    return next(p for p in tab.panels if isinstance(p, TrialPanel))
+
+
+async def moves(c, uuid, values, gap_s=0.03):
+    for v in values:
+        await c.set_value(uuid, v)
+        await asyncio.sleep(gap_s)  # each move's callback starts (and reads the slider) before the next arrives
+
+
+def test_frame_moves_finishing_out_of_order_leave_the_newest_frame(app, monkeypatch):
+    real = TabState.show_frame
+
+    def slow_odd_frames(self, f):  # an odd frame takes long to show: the next, even one overtakes it
+        if f % 2:
+            time.sleep(0.25)
+        return real(self, f)
+
+    monkeypatch.setattr(TabState, "show_frame", slow_odd_frames)
+
+    async def run():
+        c = client(app)
+        await c.connect()
+        assert await c.wait(lambda: "Frame" in c.sliders and c.rows is not None and len(app.tabs) == 1, 60)
+        uuid = c.sliders["Frame"]
+        c.gui_values.pop(uuid, None)  # from here on: only what the server sends back during the moves
+        await moves(c, uuid, [float(f) for f in range(1, 13)])  # the last (even) overtakes the one before
+        tab = only_tab(app)
+        settled = await c.wait(lambda: tab.state.frame == 12 and "frame 13/" in trial_panel(tab).info.content, 10)
+        await asyncio.sleep(1.0)  # anything late would land now
+        await c.close()
+        return settled, tab.state.frame, c.gui_values.get(uuid), trial_panel(tab).info.content
+
+    settled, frame, slider, info = run_isolated(run())
+    assert settled and frame == 12 and "frame 13/" in info, f"the tab ended on frame {frame} ({info!r}), not 12"
+    assert slider in (None, 12.0), f"the server sent the Frame slider back to {slider}"
+
+
+def test_posture_moves_finishing_out_of_order_leave_the_newest_posture(app, monkeypatch):
+    real = TabState.set_posture
+
+    def slow_odd_angles(self, values, theta0=None, echo=False):
+        if int(values[0]) % 2:
+            time.sleep(0.25)
+        return real(self, values, theta0, echo)
+
+    monkeypatch.setattr(TabState, "set_posture", slow_odd_angles)
+
+    async def run():
+        c = client(app)
+        await c.connect()
+        assert await c.wait(lambda: c.rows is not None and len(app.tabs) == 1, 60)
+        await moves(c, c.slider(THETA1), [float(-v) for v in range(1, 13)])
+        tab = only_tab(app)
+        settled = await c.wait(lambda: tab.state.posture[0] == -12.0 and c.rows["ankle"] == 12, 10)
+        await asyncio.sleep(1.0)
+        await c.close()
+        return settled, tab.state.posture[0], c.rows["ankle"]
+
+    settled, theta1, ankle = run_isolated(run())
+    assert settled and theta1 == -12.0 and ankle == 12, f"the tab ended at theta1 {theta1}, ankle {ankle}, not -12"
