@@ -53,20 +53,55 @@ def server(tmp_path_factory):
         p.kill()
 
 
+PAGE_OPTIONS = dict(viewport={"width": 1440, "height": 900}, accept_downloads=True)
+
+
 @pytest.fixture(scope="session")
-def browser_context():
+def browser():
     if not os.path.exists(CHROMIUM):
         pytest.skip(f"{CHROMIUM} not installed (Debian chromium is needed for the end-to-end tests)")
     try:
         from playwright.sync_api import sync_playwright
     except ImportError:
         pytest.skip("playwright (python package) not installed")
-    with sync_playwright() as pw, tempfile.TemporaryDirectory() as profile:
-        ctx = pw.chromium.launch_persistent_context(profile, executable_path=CHROMIUM, args=CHROMIUM_ARGS,
-                                                    headless=True, viewport={"width": 1440, "height": 900},
-                                                    accept_downloads=True)
-        yield ctx
-        ctx.close()
+    with sync_playwright() as pw:
+        b = pw.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS, headless=True)
+        yield b
+        b.close()
+
+
+@pytest.fixture(scope="session")
+def browser_context(browser):
+    """One window for the tests that hold one page at a time (each new page is the window's front tab)."""
+    ctx = browser.new_context(**PAGE_OPTIONS)
+    yield ctx
+    ctx.close()
+
+
+class Windows:
+    """Pages each in a window of their own, as a class's tabs are (each student's in front on their own
+    screen). Tabs behind another in one window get a frame only now and then in headless Chromium: every
+    click or wait on them took about 2 s."""
+
+    def __init__(self, browser):
+        self.browser, self.contexts = browser, []
+
+    def new_page(self):
+        ctx = self.browser.new_context(**PAGE_OPTIONS)
+        self.contexts.append(ctx)
+        return ctx.new_page()
+
+    def close(self):
+        for ctx in self.contexts:
+            ctx.close()
+
+
+@pytest.fixture()
+def windows(browser):
+    """`windows.new_page()`: a page in a new window (for tests that hold several pages at once)."""
+    w = Windows(browser)
+    yield w
+    w.close()
 
 
 def open_page(ctx, url):

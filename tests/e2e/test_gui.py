@@ -89,9 +89,9 @@ def test_vector_and_table_exports(page):
     assert name.endswith(".csv") and "rect_fem_r" in text and "support_m_s-2_N-1" in text
 
 
-def test_two_clients_no_cross_talk(browser_context, server):
-    a = open_page(browser_context, server["url"])
-    b = open_page(browser_context, server["url"])
+def test_two_clients_no_cross_talk(windows, server):
+    a = open_page(windows, server["url"])
+    b = open_page(windows, server["url"])
     try:
         b_vals, b_angles = slider_values(b), derived_angles(b)
         press_slider(a, 3, "ArrowLeft", times=10)  # pelvic tilt in tab A

@@ -130,11 +130,11 @@ def test_lesson_written_in_the_explorer_downloads_and_replays(browser_context, t
 
 
 @pytest.fixture()
-def classroom(browser_context, tmp_path):
+def classroom(windows, tmp_path):
     p, url, _ = start_server(tmp_path, "--presenter-code", CODE)
     pages = []
     try:
-        yield lambda: pages.append(open_page(browser_context, url)) or pages[-1]
+        yield lambda: pages.append(open_page(windows, url)) or pages[-1]  # each tab in its own window
     finally:
         for pg in pages:
             pg.close()

@@ -41,11 +41,11 @@ def wait_angles(page, want: dict, timeout=2.0):
 
 
 @pytest.fixture()
-def classroom(browser_context, tmp_path):
+def classroom(windows, tmp_path):
     p, url, _ = start_server(tmp_path, "--presenter-code", CODE)
     pages = []
     try:
-        yield lambda: pages.append(open_page(browser_context, url)) or pages[-1]
+        yield lambda: pages.append(open_page(windows, url)) or pages[-1]  # each tab in its own window
     finally:
         for pg in pages:
             pg.close()
