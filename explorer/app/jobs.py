@@ -3,6 +3,7 @@ upload_answers)."""
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import threading
 import time
@@ -65,8 +66,9 @@ class Latest:
     would otherwise redraw after every move: each redraw is images and tables the browser re-renders
     while it draws the 3D view). One worker thread per burst; calls never overlap."""
 
-    def __init__(self, fn, delay: float, report, what: str, alive=None, pace: float = PACE_S):
+    def __init__(self, fn, delay: float, report, what: str, alive=None, pace: float = PACE_S, gated=True):
         self.fn, self.delay, self.report, self.what, self.pace = fn, delay, report, what, pace
+        self.gated = gated  # inside the redraw budget every tab's redraws share (BUDGET)
         self.alive = alive or (lambda: True)  # False once the tab is gone: pending redraws are dropped
         self._lock = threading.Lock()
         self._args = None
@@ -93,7 +95,8 @@ class Latest:
                 time.sleep(wait)
                 continue
             try:
-                with BUDGET.slot(cancelled=lambda: not self.alive()):  # every tab's redraws share one paced gate
+                gate = BUDGET.slot(cancelled=lambda: not self.alive()) if self.gated else contextlib.nullcontext()
+                with gate:  # every tab's redraws share one paced gate
                     with self._lock:
                         args, self._args = self._args, None
                     if args is None or not self.alive():
@@ -109,36 +112,12 @@ class Latest:
                 return
 
 
-class AfterQuiet:
+class AfterQuiet(Latest):
     """Run `fn()` once, `delay` seconds after the last `request()` (a burst of requests runs it once, after
-    the burst). One worker thread per burst."""
+    the burst): a Latest without pace, outside the redraw budget."""
 
     def __init__(self, fn, delay: float, report, what: str):
-        self.fn, self.delay, self.report, self.what = fn, delay, report, what
-        self._lock = threading.Lock()
-        self._at = 0.0
-        self._busy = False
-
-    def request(self):
-        with self._lock:
-            self._at = time.monotonic() + self.delay
-            if self._busy:
-                return
-            self._busy = True
-        threading.Thread(target=self._work, daemon=True).start()
-
-    def _work(self):
-        while True:
-            with self._lock:
-                wait = self._at - time.monotonic()
-                if wait <= 0:
-                    self._busy = False
-                    break
-            time.sleep(wait)
-        try:
-            self.fn()
-        except Exception as e:  # noqa: BLE001
-            self.report(self.what, e)
+        super().__init__(fn, delay, report, what, pace=0.0, gated=False)
 
 
 def in_background(client, button, title: str, detail: str, what: str, fn, report):
