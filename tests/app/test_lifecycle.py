@@ -13,11 +13,9 @@ import time
 
 import pytest
 
-import explorer
 from explorer.app import memory
 from explorer.osim.loading import bundled_osim
-from tests.support import free_port
-from tests.support.viser_ws import run_isolated
+from tests.support.viser_ws import client_for, run_isolated, running_app
 
 THETA1 = "\u03b81"
 ATTACKERS = 10
@@ -28,24 +26,15 @@ UPLOAD = "Upload .osim"
 @pytest.fixture()
 def app(tmp_path, monkeypatch):
     """An App on a free port whose temporary files go to a folder of this test's own."""
-    from explorer.app.server import App
-
     tmp = tmp_path / "tmp"
     tmp.mkdir()
     monkeypatch.setattr(tempfile, "tempdir", str(tmp))
-    a = App(explorer.load_model(), host="127.0.0.1", port=free_port(), exports_dir=str(tmp_path / "exports"))
-    a.cache.grid(explorer.Options())
-    a.tmp = tmp
-    yield a
-    a.server.stop()
+    with running_app(tmp_path / "exports") as a:
+        a.tmp = tmp
+        yield a
 
 
-def client(app, **k):
-    import viser
-
-    from tests.support.viser_ws import ViserClient
-
-    return ViserClient(f"ws://127.0.0.1:{app.server.get_port()}", viser.__version__, **k)
+client = client_for
 
 
 def tab_threads():

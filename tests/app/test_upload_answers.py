@@ -10,12 +10,10 @@ import re
 
 import pytest
 
-import explorer
 from explorer.app import upload_answers
 from explorer.app.view_geometry import sagittal_muscles
 from explorer.osim.loading import bundled_osim
-from tests.support import free_port
-from tests.support.viser_ws import run_isolated
+from tests.support.viser_ws import client_for, run_isolated, running_app
 
 UPLOAD = "Upload .osim"
 THETA1 = "\u03b81"
@@ -24,21 +22,12 @@ ANSWER = re.compile(r"^(\S+\.osim): ")
 
 @pytest.fixture()
 def app(tmp_path, caplog):
-    from explorer.app.server import App
-
     caplog.set_level(logging.INFO, logger="explorer")
-    a = App(explorer.load_model(), host="127.0.0.1", port=free_port(), exports_dir=str(tmp_path / "exports"))
-    a.cache.grid(explorer.Options())
-    yield a
-    a.server.stop()
+    with running_app(tmp_path / "exports") as a:
+        yield a
 
 
-def client(app):
-    import viser
-
-    from tests.support.viser_ws import ViserClient
-
-    return ViserClient(f"ws://127.0.0.1:{app.server.get_port()}", viser.__version__)
+client = client_for
 
 
 def model_answers(c):

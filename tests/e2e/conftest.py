@@ -41,16 +41,20 @@ def start_server(tmp: Path, *extra, port=None):
     raise RuntimeError("launch.py did not serve within 30 s")
 
 
-@pytest.fixture(scope="session")
-def server(tmp_path_factory):
-    tmp = tmp_path_factory.mktemp("server")
-    p, url, port = start_server(tmp)
-    yield {"url": url, "port": port, "dir": tmp, "proc": p}
+def stop_server(p):
     p.terminate()
     try:
         p.wait(10)
     except subprocess.TimeoutExpired:
         p.kill()
+
+
+@pytest.fixture(scope="session")
+def server(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("server")
+    p, url, port = start_server(tmp)
+    yield {"url": url, "port": port, "dir": tmp, "proc": p}
+    stop_server(p)
 
 
 PAGE_OPTIONS = dict(viewport={"width": 1440, "height": 900}, accept_downloads=True)
@@ -102,6 +106,20 @@ def windows(browser):
     w = Windows(browser)
     yield w
     w.close()
+
+
+@pytest.fixture()
+def classroom(windows, tmp_path, request):
+    """A server of its own with the test module's presenter CODE; calling it opens one more tab, each in a
+    window of its own."""
+    p, url, _ = start_server(tmp_path, "--presenter-code", request.module.CODE)
+    pages = []
+    try:
+        yield lambda: pages.append(open_page(windows, url)) or pages[-1]
+    finally:
+        for pg in pages:
+            pg.close()
+        stop_server(p)
 
 
 def open_page(ctx, url):

@@ -5,10 +5,9 @@ from __future__ import annotations
 
 import csv
 import io
-import subprocess
 
 import pytest
-from conftest import open_page, start_server
+from conftest import open_page, start_server, stop_server
 from helpers import derived_angles, open_folder, set_slider_number
 
 CODE = "TEACH2"
@@ -39,14 +38,6 @@ def type_into(box, text):
     box.click()
     box.fill(text)
     box.press("Tab")  # viser sends a text input's value as it changes; Tab leaves the box
-
-
-def stop(p):
-    p.terminate()
-    try:
-        p.wait(10)
-    except subprocess.TimeoutExpired:
-        p.kill()
 
 
 def test_lesson_written_in_the_explorer_downloads_and_replays(browser_context, tmp_path):
@@ -102,7 +93,7 @@ def test_lesson_written_in_the_explorer_downloads_and_replays(browser_context, t
         d.value.save_as(path)
         pg.close()
     finally:
-        stop(p)
+        stop_server(p)
     lesson = lessons.read_lesson(path)
     assert d.value.suggested_filename == "feet_and_tilt.yaml"
     assert [s.title for s in lesson.steps] == ["Step 1", "Feet forward", "Tilt forward"]
@@ -126,19 +117,7 @@ def test_lesson_written_in_the_explorer_downloads_and_replays(browser_context, t
         wait_text(pg, "step 3 of 3, Tilt forward")
         pg.close()
     finally:
-        stop(p2)
-
-
-@pytest.fixture()
-def classroom(windows, tmp_path):
-    p, url, _ = start_server(tmp_path, "--presenter-code", CODE)
-    pages = []
-    try:
-        yield lambda: pages.append(open_page(windows, url)) or pages[-1]  # each tab in its own window
-    finally:
-        for pg in pages:
-            pg.close()
-        stop(p)
+        stop_server(p2)
 
 
 def test_a_question_to_two_students_and_the_results_csv(classroom, tmp_path):

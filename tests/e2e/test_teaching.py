@@ -7,11 +7,10 @@ import pytest
 pytest.importorskip("explorer.app.panels.classroom")  # the teaching panels of the rebuilt GUI
 
 import re
-import subprocess
 import time
 
 import pytest
-from conftest import open_page, start_server
+from conftest import open_page
 from helpers import derived_angles, open_folder, set_slider_number, slider_values
 
 CODE = "TEACH1"
@@ -38,22 +37,6 @@ def wait_angles(page, want: dict, timeout=2.0):
             return time.time() - t0
         page.wait_for_timeout(50)
     pytest.fail(f"within {timeout} s the angle rows showed {derived_angles(page)}, not {want}")
-
-
-@pytest.fixture()
-def classroom(windows, tmp_path):
-    p, url, _ = start_server(tmp_path, "--presenter-code", CODE)
-    pages = []
-    try:
-        yield lambda: pages.append(open_page(windows, url)) or pages[-1]  # each tab in its own window
-    finally:
-        for pg in pages:
-            pg.close()
-        p.terminate()
-        try:
-            p.wait(10)
-        except subprocess.TimeoutExpired:
-            p.kill()
 
 
 def teacher_and_student(classroom):

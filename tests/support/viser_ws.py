@@ -9,6 +9,7 @@ A client counts as connected (its session is built) after its first ViewerCamera
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import re
 import threading
 import time
@@ -193,3 +194,26 @@ def run_isolated(coro):
     if "error" in out:
         raise out["error"]
     return out.get("value")
+
+
+@contextlib.contextmanager
+def running_app(exports_dir, **options):
+    """The explorer's App in this process on a free port of 127.0.0.1 (the default model, its grid computed),
+    for tests that read its tabs, threads or memory while clients talk to it; stopped afterwards."""
+    import explorer
+    from explorer.app.server import App
+    from tests.support import free_port
+
+    app = App(explorer.load_model(), host="127.0.0.1", port=free_port(), exports_dir=str(exports_dir), **options)
+    app.cache.grid(explorer.Options())
+    try:
+        yield app
+    finally:
+        app.server.stop()
+
+
+def client_for(app, **k) -> ViserClient:
+    """A websocket client (not yet connected) of the in-process `app`."""
+    import viser
+
+    return ViserClient(f"ws://127.0.0.1:{app.server.get_port()}", viser.__version__, **k)

@@ -9,30 +9,16 @@ import time
 
 import pytest
 
-import explorer
 from explorer.app.state import TabState
-from tests.support import free_port
-from tests.support.viser_ws import run_isolated
+from tests.support.viser_ws import client_for, run_isolated, running_app
 
 THETA1 = "\u03b81"
 
 
 @pytest.fixture()
 def app(tmp_path):
-    from explorer.app.server import App
-
-    a = App(explorer.load_model(), host="127.0.0.1", port=free_port(), exports_dir=str(tmp_path / "exports"))
-    a.cache.grid(explorer.Options())
-    yield a
-    a.server.stop()
-
-
-def client(app):
-    import viser
-
-    from tests.support.viser_ws import ViserClient
-
-    return ViserClient(f"ws://127.0.0.1:{app.server.get_port()}", viser.__version__)
+    with running_app(tmp_path / "exports") as a:
+        yield a
 
 
 def only_tab(app):
@@ -63,7 +49,7 @@ def test_frame_moves_finishing_out_of_order_leave_the_newest_frame(app, monkeypa
     monkeypatch.setattr(TabState, "show_frame", slow_odd_frames)
 
     async def run():
-        c = client(app)
+        c = client_for(app)
         await c.connect()
         assert await c.wait(lambda: "Frame" in c.sliders and c.rows is not None and len(app.tabs) == 1, 60)
         uuid = c.sliders["Frame"]
@@ -91,7 +77,7 @@ def test_posture_moves_finishing_out_of_order_leave_the_newest_posture(app, monk
     monkeypatch.setattr(TabState, "set_posture", slow_odd_angles)
 
     async def run():
-        c = client(app)
+        c = client_for(app)
         await c.connect()
         assert await c.wait(lambda: c.rows is not None and len(app.tabs) == 1, 60)
         await moves(c, c.slider(THETA1), [float(-v) for v in range(1, 13)])
