@@ -2,10 +2,6 @@
 
 from __future__ import annotations
 
-import pytest
-
-pytest.importorskip("explorer.app.panels.classroom")  # the teaching panels of the rebuilt GUI
-
 import re
 import time
 
