@@ -145,6 +145,12 @@ def test_first_screen_holds_sliders_legend_and_a_live_heatmap(browser_context, a
         pg.close()
 
 
+def line_of_sight(cam):
+    """The unit vector from the camera's position towards its look-at point."""
+    d = np.asarray(cam.look_at, float) - np.asarray(cam.position, float)
+    return d / np.linalg.norm(d)
+
+
 def test_arrow_keys_on_a_slider_leave_the_camera_and_reset_view_returns(browser_context, app):
     before = set(app.tabs)
     pg = load(browser_context, app)
@@ -161,13 +167,16 @@ def test_arrow_keys_on_a_slider_leave_the_camera_and_reset_view_returns(browser_
         while time.time() < deadline and not framed():
             time.sleep(0.1)
         pg.wait_for_timeout(500)
-        pos0, look0 = np.array(cam.position), np.array(cam.look_at)
+        pos0, view0 = np.array(cam.position), line_of_sight(cam)
         press_slider(pg, 2, "ArrowRight", times=8)  # theta3: only the HAT moves
         thumb = pg.locator("[role=slider]").nth(2)
         thumb.press("ArrowUp")
         thumb.press("ArrowDown")
         pg.wait_for_timeout(1500)
-        assert np.allclose(cam.position, pos0, atol=1e-6) and np.allclose(cam.look_at, look0, atol=1e-6), \
+        # what the view shows: where the camera is and where it looks. (The orbit point itself may slide along
+        # the line of sight with nothing on screen changed: once, under load, viser's client put it at its own
+        # initial orbit distance, 2.72 m, from the framed position.) An arrow key reaching the camera rotates it.
+        assert np.allclose(cam.position, pos0, atol=1e-6) and np.allclose(line_of_sight(cam), view0, atol=1e-6), \
             "the arrow keys moved the camera"
         assert slider_values(pg)[2] == -90 + 8
         cam.position = tuple(pos0 + np.array([0.8, 0.3, -0.5]))  # as if the user had orbited
