@@ -47,8 +47,9 @@ class Reporter:
 def one_at_a_time(fn):
     """`fn` for widget callbacks that read the widgets' values: viser runs each update's callback in its thread
     pool, so two can run at once and finish out of order (an older slider value shown last, or sent back to
-    the slider being moved). Wrapped, they run one at a time, and the last to run reads the newest values."""
-    lock = threading.Lock()
+    the slider being moved). Wrapped, they run one at a time, and the last to run reads the newest values.
+    Re-entrant: a value set inside the callback runs the widgets' callbacks at once, in the same thread."""
+    lock = threading.RLock()
 
     def serial(*a, **k):
         with lock:

@@ -84,3 +84,15 @@ def test_one_at_a_time_never_overlaps_and_returns_each_result():
     for t in threads:
         t.join()
     assert most[0] == 1 and sorted(out) == [2 * k for k in range(8)]
+
+
+def test_one_at_a_time_lets_a_callback_run_the_callbacks_it_triggers():
+    """A widget value set inside a callback runs the widget's callbacks at once in the same thread: no deadlock."""
+    from explorer.app.jobs import one_at_a_time
+
+    out = []
+    serial = one_at_a_time(lambda k: out.append(k) if k == 0 else serial(k - 1))
+    t = threading.Thread(target=serial, args=(3,), daemon=True)
+    t.start()
+    t.join(5)
+    assert not t.is_alive() and out == [0]

@@ -75,6 +75,7 @@ def test_lesson_written_in_the_explorer_downloads_and_replays(browser_context, t
         type_into(field(pg, "Step title"), "Feet forward")
         type_into(field(pg, "Caption", "textarea"), "Feet forward.")
         click(pg, "Add this view as a step")
+        wait_text(pg, "3 \u00b7 Feet forward")  # as a person would: the step is listed before the next is typed
         type_into(field(pg, "Caption", "textarea"), "A stray step.")
         click(pg, "Add this view as a step")
         wait_text(pg, "4 \u00b7 Step 4")

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import re
 
+from explorer.app.jobs import one_at_a_time
 from explorer.teaching import lesson_writer
 from explorer.teaching.lessons import ANSWERS, Predict
 
@@ -31,26 +32,27 @@ def file_name(title: str) -> str:
 class LessonWriterPanel:
     def __init__(self, gui, state, report, client):
         self.state, self.report, self.client = state, report, client
+        guard = one_at_a_time(report.guard)  # the writer's callbacks one at a time (viser runs them in a pool)
         with gui.add_folder("Write a lesson", expand_by_default=False):
             self.title = gui.add_text("Lesson title", "My lesson")
             self.step_title = gui.add_text("Step title", "", hint="optional (default: Step N)")
             self.caption = gui.add_text("Caption", "", multiline=True,
                                         hint="what the class reads; numbers as {support:MUSCLE} (docs/lessons.md)")
             self.number = gui.add_dropdown("Insert a number", self._numbers(), initial_value=PICK_PLACEHOLDER)
-            self.number.on_update(lambda _: report.guard("Insert a number", self._insert))
+            self.number.on_update(lambda _: guard("Insert a number", self._insert))
             self.ask = gui.add_checkbox("Ask the class here (predict, then reveal)", False)
             self.question = gui.add_text("Question", "Which muscle will have the largest value here?")
             self.answer = gui.add_dropdown("Right answer", ANSWERS, initial_value="largest")
             self.add = gui.add_button("Add this view as a step")
-            self.add.on_click(lambda _: report.guard("Add step", self._add))
+            self.add.on_click(lambda _: guard("Add step", self._add))
             self.steps = gui.add_markdown(steps_text(()))
             self.which = gui.add_number("Step number", 1, min=1, step=1)
             self.edit = gui.add_button_group("Selected step", ("Up", "Down", "Delete"))
-            self.edit.on_click(lambda e: report.guard("Edit steps", self._edit, e.target.value))
+            self.edit.on_click(lambda e: guard("Edit steps", self._edit, e.target.value))
             self.preview = gui.add_button("Preview the lesson")
-            self.preview.on_click(lambda _: report.guard("Preview", state.preview_draft, self.title.value))
+            self.preview.on_click(lambda _: guard("Preview", state.preview_draft, self.title.value))
             self.download = gui.add_button("Download the lesson (.yaml)")
-            self.download.on_click(lambda _: report.guard("Download lesson", self._download))
+            self.download.on_click(lambda _: guard("Download lesson", self._download))
         state.subscribe("draft", self._on_draft)
         state.subscribe("selected", lambda _m: self._offer())
         state.subscribe("model", lambda _m: self._offer())  # a new model may select another muscle
@@ -80,8 +82,13 @@ class LessonWriterPanel:
     def _add(self):
         predict = Predict(self.question.value.strip(), self.state.quantity, self.answer.value) \
             if self.ask.value else None
-        self.state.add_step(self.caption.value, self.step_title.value, self._camera(), predict)
-        self.caption.value = self.step_title.value = ""
+        caption, title = self.caption.value, self.step_title.value
+        self.state.add_step(caption, title, self._camera(), predict)
+        # emptied for the next step, unless the user has typed the next one meanwhile
+        if self.caption.value == caption:
+            self.caption.value = ""
+        if self.step_title.value == title:
+            self.step_title.value = ""
         self.ask.value = False
 
     def _edit(self, what):
