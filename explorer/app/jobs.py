@@ -58,6 +58,26 @@ def one_at_a_time(fn):
     return serial
 
 
+class Quiet:
+    """Echoes ignored in one thread only: a widget value set from the server runs the widget's callbacks at once,
+    in the setting thread (viser), so `with quiet:` around the setting marks them as echoes (`if quiet:` is
+    true there), while a user's move arriving meanwhile in viser's other threads still counts. Nests."""
+
+    def __init__(self):
+        self._depth = threading.local()
+
+    def __bool__(self):
+        return getattr(self._depth, "n", 0) > 0
+
+    def __enter__(self):
+        self._depth.n = getattr(self._depth, "n", 0) + 1
+        return self
+
+    def __exit__(self, *exc):
+        self._depth.n -= 1
+        return False
+
+
 PACE_S = 1.0  # while the posture keeps moving, a side-panel figure or table is redrawn at most this often
 
 
@@ -97,7 +117,7 @@ class Latest:
                 continue
             try:
                 gate = BUDGET.slot(cancelled=lambda: not self.alive()) if self.gated else contextlib.nullcontext()
-                with gate:  # every tab's redraws share one paced gate
+                with gate:  # gated: every tab's paced redraws share the budget's slots
                     with self._lock:
                         args, self._args = self._args, None
                     if args is None or not self.alive():

@@ -96,3 +96,27 @@ def test_one_at_a_time_lets_a_callback_run_the_callbacks_it_triggers():
     t.start()
     t.join(5)
     assert not t.is_alive() and out == [0]
+
+
+def test_quiet_holds_in_its_own_thread_only_and_nests():
+    """Echoes are ignored in the thread setting the widgets; a user's move in another thread meanwhile is not."""
+    from explorer.app.jobs import Quiet
+
+    quiet, seen, inside, done = Quiet(), [], threading.Event(), threading.Event()
+
+    def echo():
+        with quiet:
+            with quiet:
+                seen.append(("nested", bool(quiet)))
+            seen.append(("outer", bool(quiet)))
+            inside.set()
+            done.wait(5)
+        seen.append(("after", bool(quiet)))
+
+    t = threading.Thread(target=echo)
+    t.start()
+    assert inside.wait(5)
+    seen.append(("other thread", bool(quiet)))
+    done.set()
+    t.join(5)
+    assert seen == [("nested", True), ("outer", True), ("other thread", False), ("after", False)]

@@ -7,6 +7,7 @@ from functools import lru_cache
 import numpy as np
 
 from explorer.analyses.quantities import QUANTITIES
+from explorer.app.jobs import Quiet
 from explorer.figures import charts as figures
 
 
@@ -38,7 +39,7 @@ def legend_strip(limit: float, label: str, unit: str) -> np.ndarray:
 class ColouringPanel:
     def __init__(self, gui, state, report):
         self.state = state
-        self._silent = False
+        self._silent = Quiet()  # the widgets' echoes of what the state set, per thread
         self._legend_key = None
         self.quantity = gui.add_dropdown("Quantity", tuple(QUANTITIES), initial_value=state.quantity)
         self.quantity.on_update(lambda _: self._silent or report.guard("Quantity", state.set_quantity,
@@ -59,27 +60,22 @@ class ColouringPanel:
             self.legend = gui.add_markdown(legend_text(self.state.view))
 
     def _on_model(self, _model):
-        self._silent = True
-        try:
+        with self._silent:
             self.muscle.options = tuple(self.state.muscles)
             self.muscle.value = self.state.selected
-        finally:
-            self._silent = False
 
-    def _on_selected(self, muscle):
-        self._show(self.muscle, muscle)
+    def _on_selected(self, _muscle):
+        self._show(self.muscle, self.state.selected)
 
-    def _on_quantity(self, label):
-        self._show(self.quantity, label)
+    def _on_quantity(self, _label):
+        self._show(self.quantity, self.state.quantity)
 
     def _show(self, handle, value):
-        """A value the state set itself (a lesson step, the presenter, a model change) shown without echo."""
+        """A value the state set itself (a lesson step, the presenter, a model change) shown without echo: the
+        state's value as it is now (a pick in another thread meanwhile is shown, not undone)."""
         if handle.value != value:
-            self._silent = True
-            try:
+            with self._silent:
                 handle.value = value
-            finally:
-                self._silent = False
 
     def _on_view(self, view):
         q = view.quantity

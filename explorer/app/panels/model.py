@@ -9,7 +9,7 @@ import explorer
 from explorer import uploads
 from explorer.analyses.subject import compare_to_generic, generic_model_of
 from explorer.app import sessions
-from explorer.app.jobs import Latest
+from explorer.app.jobs import Latest, Quiet
 from explorer.app.upload_answers import answer_uploads
 from explorer.dynamics.contact import PIVOT_NAMES
 
@@ -49,7 +49,7 @@ class ModelPanel:
         self.state, self.report, self.client = state, report, client
         self.models = {}  # label -> Model (uploaded, or given with --model)
         self.names = {}  # label -> the file name it was uploaded under
-        self._silent = False
+        self._silent = Quiet()  # the widgets' echoes of what the state set, per thread
         self._named = (None, None)  # (model, the file name it was uploaded under), for the info line
         with gui.add_folder("Model & groups", expand_by_default=False):
             first = self._initial_label()  # a --model/--session model is listed too (viser needs it among the options)
@@ -134,13 +134,10 @@ class ModelPanel:
     def _add_model(self, label, model):
         """`model` (already the tab's: an OpenCap session's) listed and picked in the Model dropdown."""
         self.models[label] = model
-        self._silent = True
-        try:
+        with self._silent:
             if label not in self.pick.options:
                 self.pick.options = tuple(self.pick.options) + (label,)
             self.pick.value = label
-        finally:
-            self._silent = False
 
     def _show_info(self, model):
         from explorer.app.view_geometry import meshes_for

@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import threading
+
 import numpy as np
 
-from explorer.app.jobs import one_at_a_time
+from explorer.app.jobs import Quiet
 from explorer.app.state import DEFAULT, PRESETS
 from explorer.dynamics.grid import TABLE1
 
@@ -35,13 +37,16 @@ def angle_table(res) -> str:
 class PosturePanel:
     def __init__(self, gui, state, report):
         self.state, self.report = state, report
-        self._silent = False
+        self._silent = Quiet()  # the widgets' echoes of what the state set, per thread
+        # A move, a range change and showing the state's posture run one at a time (viser's threads): an older
+        # move never lands after a newer one, and the sliders always end showing the state's posture
+        self._one = threading.RLock()
         self.wide = None
         self.sliders = {}
         for i, (key, label) in enumerate(SLIDERS):
             lo, hi = TABLE1[key]
             h = gui.add_slider(label, min=float(lo), max=float(hi), step=1.0, initial_value=float(state.posture[i]))
-            h.on_update(one_at_a_time(self._on_slider))  # an older move never lands after a newer one
+            h.on_update(lambda _, i=i: self._on_slider(i))
             self.sliders[key] = h
         self.theta0 = gui.add_markdown(theta0_text(state.theta0))
         self.derived = gui.add_markdown(angle_table(state.view.result))
@@ -57,32 +62,34 @@ class PosturePanel:
             self.reset = gui.add_button("Reset")
             self.reset.on_click(lambda _: report.guard("Reset", self._set, DEFAULT))
             self.wide = gui.add_checkbox("Wider ranges (beyond Table 1)", False)
-            self.wide.on_update(lambda _: report.guard("Ranges", self._apply_wide, self.wide.value))
+            self.wide.on_update(lambda _: self._silent or report.guard("Ranges", self._apply_wide, self.wide.value))
 
-    def _on_slider(self, e):
-        if self._silent:
-            return
-        self.report.guard("Posture update", self.state.set_posture, [h.value for h in self.sliders.values()])
+    def _on_slider(self, i):
+        """Slider i moved: that angle (its newest value) changes, the others stay as the state holds them."""
+        with self._one:
+            if self._silent:
+                return
+            values = list(self.state.posture)
+            values[i] = list(self.sliders.values())[i].value
+            self.report.guard("Posture update", self.state.set_posture, values)
 
     def _set(self, values):
         self.state.set_posture(values, theta0=0.0, echo=True)  # the sliders describe a flat foot
 
     def _apply_wide(self, wide):
-        self._silent = True
-        try:
-            for key, h in self.sliders.items():
-                lo, hi = WIDE[key] if wide else TABLE1[key]
-                h.min, h.max = float(lo), float(hi)
-                if not wide:
-                    h.value = float(np.clip(h.value, lo, hi))
-        finally:
-            self._silent = False
-        self.state.set_posture([h.value for h in self.sliders.values()])
+        with self._one:
+            with self._silent:
+                for key, h in self.sliders.items():
+                    lo, hi = WIDE[key] if wide else TABLE1[key]
+                    h.min, h.max = float(lo), float(hi)
+                    if not wide:
+                        h.value = float(np.clip(h.value, lo, hi))
+            self.state.set_posture([h.value for h in self.sliders.values()])
 
-    def _on_posture(self, posture, theta0):
+    def _on_posture(self, _posture, _theta0):
         """The state set the posture (preset, trial frame, search result): show it, widening if needed."""
-        self._silent = True
-        try:
+        with self._one, self._silent:
+            posture = self.state.posture  # as it is now: a move handled meanwhile is shown too
             out = any(not (h.min <= v <= h.max) for h, v in zip(self.sliders.values(), posture))
             if out and self.wide is not None and not self.wide.value:
                 self.wide.value = True
@@ -91,8 +98,6 @@ class PosturePanel:
             for h, v in zip(self.sliders.values(), posture):
                 if h.value != v:
                     h.value = float(v)
-        finally:
-            self._silent = False
 
     def _on_view(self, view):
         t0 = theta0_text(float(view.result.postures[0, 0]))

@@ -15,7 +15,7 @@ import numpy as np
 from explorer import uploads
 from explorer.app import gui_images, sessions
 from explorer.app.generic_overlay import GENERIC, GenericOverlay
-from explorer.app.jobs import one_at_a_time
+from explorer.app.jobs import Quiet, one_at_a_time
 from explorer.app.upload_answers import answer_uploads
 from explorer.figures.trial_figures import CURVE_CHOICES, curve_members, frame_phase, potentials_over_time, repetitions_note, spread_image
 from explorer.trials import figure4 as fig4
@@ -62,7 +62,8 @@ class TrialPanel:
         self._generic = GenericOverlay()
         self.playing = False
         self.play_stats = (0, 0.0)
-        self._silent = self._dragging = False
+        self._silent = Quiet()  # the widgets' echoes of what the state set, per thread
+        self._dragging = False
         with gui.add_folder("Trial", expand_by_default=False):
             self.info = gui.add_markdown("")
             self.session_note = gui.add_markdown("")
@@ -113,12 +114,9 @@ class TrialPanel:
         self.play.label = "Play"
         self.raster = self.raster_key = None  # the previous figure: no marker drawn on it meanwhile
         self.state.load_trial(t)
-        self._silent = True
-        try:
+        with self._silent:
             self.frame_slider.max = max(len(t.time) - 1, 1)
             self.frame_slider.value = 0
-        finally:
-            self._silent = False
         if show:  # the tab takes frame 0 before the (slow) figures: a frame picked meanwhile is not undone
             self.state.show_frame(0)
         self._render()  # ends with the marker at the tab's current frame
@@ -126,13 +124,10 @@ class TrialPanel:
     def _take_session(self, s, show=True):
         """An OpenCap session's trials listed (the state already holds its model); the first shown."""
         first = sessions.first_trial(s)
-        self._silent = True
-        try:
+        with self._silent:
             self.session_pick.options = s.trial_files
             self.session_pick.value = s.trial_files[first]
             self.session_pick.visible = True
-        finally:
-            self._silent = False
         self.session_note.content = sessions.describe(s)
         self.show_trial(s.trials[first], show)
 
@@ -256,11 +251,8 @@ class TrialPanel:
         self.info.content = (f"**{t.name}** \u2014 frame {f + 1}/{len(t.time)}, t = {t.time[f]:.3f} s, "
                              f"\u03b80 = {float(t.postures[f, 0]):+.1f}\u00b0{mark}{fps}")
         if echo and not self._dragging and int(self.frame_slider.value) != f:  # never fight the user's own slider
-            self._silent = True
-            try:
+            with self._silent:
                 self.frame_slider.value = f
-            finally:
-                self._silent = False
 
     def _on_frame_slider(self, e):
         if self._silent or e.client is None:

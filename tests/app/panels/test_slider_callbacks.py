@@ -5,6 +5,7 @@ on the newest value, and never send an older one back to the slider the user is 
 from __future__ import annotations
 
 import asyncio
+import threading
 import time
 
 import pytest
@@ -30,6 +31,16 @@ def trial_panel(tab):
     from explorer.app.panels.trial import TrialPanel
 
     return next(p for p in tab.panels if isinstance(p, TrialPanel))
+
+
+def posture_panel(tab):
+    from explorer.app.panels.posture import PosturePanel
+
+    return next(p for p in tab.panels if isinstance(p, PosturePanel))
+
+
+def sliders_show(panel):
+    return tuple(float(h.value) for h in panel.sliders.values())
 
 
 async def moves(c, uuid, values, gap_s=0.03):
@@ -89,3 +100,56 @@ def test_posture_moves_finishing_out_of_order_leave_the_newest_posture(app, monk
 
     settled, theta1, ankle = run_isolated(run())
     assert settled and theta1 == -12.0 and ankle == 12, f"the tab ended at theta1 {theta1}, ankle {ankle}, not -12"
+
+
+def test_a_move_while_the_tab_shows_a_posture_is_kept(app):
+    """A preset (or a trial frame) being shown in one thread while the user moves a slider in another: the move
+    counts (before, the shown posture's echo guard dropped it), and the sliders end showing the tab's posture."""
+    shown_posture = (-10.0, 80.0, -70.0, -5.0)
+
+    async def run():
+        c = client_for(app)
+        await c.connect()
+        assert await c.wait(lambda: c.rows is not None and len(app.tabs) == 1, 60)
+        tab = only_tab(app)
+        panel = posture_panel(tab)
+        # showing the pelvic tilt takes long: the user's move arrives while theta1..3 are already shown
+        panel.sliders["pelvic_tilt"].on_update(lambda e: e.client is None and time.sleep(0.6))
+        shown = threading.Thread(target=tab.state.set_posture, args=(shown_posture,), kwargs={"echo": True})
+        shown.start()
+        assert await c.wait(lambda: panel.sliders["theta3"].value == -70.0, 5)
+        await c.set_value(c.slider(THETA1), -30.0)
+        await asyncio.to_thread(shown.join, 10)
+        settled = await c.wait(lambda: c.rows["ankle"] == 30 and tab.state.posture[0] == -30.0, 10)
+        await c.close()
+        return settled, tab.state.posture, sliders_show(panel)
+
+    settled, posture, sliders = run_isolated(run())
+    assert settled and posture == (-30.0, *shown_posture[1:]), f"the tab holds {posture}: the move was lost"
+    assert sliders == posture, f"the sliders show {sliders}, the tab holds {posture}"
+
+
+def test_a_posture_beyond_table_1_widens_the_sliders_and_is_shown_whole(app):
+    """A trial frame or search result outside Table 1's ranges: the wider ranges are switched on, and the tab
+    keeps that posture and its foot angle (the range change does not put the sliders' old values back)."""
+    from explorer.app.panels.posture import WIDE
+
+    beyond = (-50.0, 120.0, -160.0, 25.0)
+
+    async def run():
+        c = client_for(app)
+        await c.connect()
+        assert await c.wait(lambda: c.rows is not None and len(app.tabs) == 1, 60)
+        tab = only_tab(app)
+        panel = posture_panel(tab)
+        await asyncio.to_thread(tab.state.set_posture, beyond, 4.0, True)
+        settled = await c.wait(lambda: tuple(tab.state.view.result.postures[0]) == (4.0, *beyond), 10)
+        await asyncio.sleep(0.5)  # anything late would land now
+        await c.close()
+        ranges = {k: (h.min, h.max) for k, h in panel.sliders.items()}
+        return settled, tab.state.posture, tab.state.theta0, sliders_show(panel), panel.wide.value, ranges
+
+    settled, posture, theta0, sliders, wide, ranges = run_isolated(run())
+    assert settled and posture == beyond and theta0 == 4.0, f"the tab holds {posture}, theta0 {theta0}"
+    assert sliders == beyond and wide, f"the sliders show {sliders}, wider ranges {wide}"
+    assert ranges == {k: tuple(map(float, v)) for k, v in WIDE.items()}
