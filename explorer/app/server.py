@@ -15,6 +15,7 @@ import explorer
 from explorer.app import memory, validation, viser_door
 from explorer.app.cache import Caches
 from explorer.app.tab import Tab
+from explorer.app.view_geometry import INITIAL_CAMERA
 from explorer.teaching.classroom import Classroom
 
 log = logging.getLogger("explorer.app")
@@ -79,8 +80,7 @@ class App:
             self.server.stop()
             raise PortInUse(f"port {port} on {host} is already in use (viser would have moved to {got})")
         self.server.scene.set_up_direction("+y")
-        self.server.initial_camera.position = (0.05, 0.75, 2.8)
-        self.server.initial_camera.look_at = (0.05, 0.75, 0.08)
+        self.server.initial_camera.position, self.server.initial_camera.look_at = INITIAL_CAMERA
         self.server.initial_camera.up = (0.0, 1.0, 0.0)
         self.server.initial_camera.fov = 0.7
         self.server.on_client_connect(self._connect)

@@ -10,6 +10,9 @@ from explorer.osim.meshes import body_meshes
 
 PLANE_Z = 0.2  # the 4-link model is drawn in this sagittal plane, in front of the right leg (camera at +Z)
 CAMERA_FOV = np.radians(40.0)
+# viser's camera in a tab's browser before the tab frames it, and whenever its canvas mounts again: position,
+# look_at (m); the server's initial camera
+INITIAL_CAMERA = ((0.05, 0.75, 2.8), (0.05, 0.75, 0.08))
 
 
 # Software WebGL (SwiftShader, what a lab PC without a GPU draws with) pays per triangle drawn: the bones,

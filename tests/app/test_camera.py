@@ -52,10 +52,33 @@ def test_framing_is_repeated_until_the_browser_shows_it_then_left_to_the_user():
     assert len(cam.sent) == 2
     look, pos = framing.target
     cam.report(pos, look)  # the browser shows the framing
-    cam.report(*initial)  # the user moves the camera afterwards: left alone
+    cam.report([0.9, 1.1, 2.0], look)  # the user moves the camera afterwards: left alone
     assert len(cam.sent) == 2
     framing.reset_view()
     assert np.allclose(cam.sent[-1], pos) and np.allclose(cam.look_at, look)
+
+
+def test_viser_s_initial_camera_reported_after_the_framing_is_framed_again():
+    """viser's client may put its initial camera back after it showed the framing (its canvas mounted again):
+    that exact camera is answered with the framing until shown again, a few times per tab at most; any other
+    camera stays the user's."""
+    from explorer.app.view_geometry import INITIAL_CAMERA
+
+    client = FakeClient()
+    cam, framing = client.camera, CameraFraming(client)
+    framing.frame(np.array([-0.5, 0.0, 0.0]), np.array([0.5, 1.8, 0.3]))
+    cam.report(*INITIAL_CAMERA)
+    look, pos = framing.target
+    cam.report(pos, look)  # shown
+    sent = len(cam.sent)
+    cam.report(*INITIAL_CAMERA)  # the canvas mounted again
+    assert len(cam.sent) == sent + 1 and np.allclose(cam.sent[-1], pos)
+    cam.report(pos, look)  # shown again
+    cam.report([0.9, 1.1, 2.0], look)  # the user's orbit
+    assert len(cam.sent) == sent + 1
+    for _ in range(40):  # a browser that keeps going back to the initial camera: answered a bounded number of times
+        cam.report(*INITIAL_CAMERA)
+    assert len(cam.sent) <= sent + 1 + 2 * 10
 
 
 def test_a_browser_that_never_shows_the_framing_is_answered_ten_times_at_most():

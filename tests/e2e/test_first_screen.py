@@ -163,14 +163,14 @@ def test_arrow_keys_on_a_slider_leave_the_camera_and_reset_view_returns(browser_
             except AssertionError:  # no camera message from the browser yet
                 return False
 
-        # framed, and still framed 1.5 s later: viser's client may put its own initial camera back once after
-        # showing the framing (the tab then frames it again), so one matching report is not yet the camera
-        deadline, since = time.time() + 30, None
-        while time.time() < deadline:
+        # framed, and still framed 1.5 s later: viser's client may put its own initial camera back after showing
+        # the framing (the tab then frames it again), so one matching report is not yet the camera
+        deadline, since, held = time.time() + 30, None, False
+        while time.time() < deadline and not held:
             since = (since or time.time()) if framed() else None
-            if since is not None and time.time() - since >= 1.5:
-                break
+            held = since is not None and time.time() - since >= 1.5
             time.sleep(0.1)
+        assert held, f"the tab's framing was not shown and held for 1.5 s (camera at {cam.position})"
         pos0, view0 = np.array(cam.position), line_of_sight(cam)
         press_slider(pg, 2, "ArrowRight", times=8)  # theta3: only the HAT moves
         thumb = pg.locator("[role=slider]").nth(2)
