@@ -11,7 +11,9 @@ from explorer.osim.loading import bundled_osim
 
 def live_compiled_models() -> int:
     gc.collect()
-    return sum(isinstance(o, CompiledModel) for o in gc.get_objects())
+    # type(), not isinstance(): isinstance reads __class__, which raises ReferenceError on a dead weakref.proxy
+    # that another test left among the objects
+    return sum(type(o) is CompiledModel for o in gc.get_objects())
 
 
 def test_built_once_per_model_and_evaluated_alike(gait2354):
