@@ -8,7 +8,8 @@
 #                                   worker takes tests from the busy one), then alone the tests marked
 #                                   `serial` (they measure time or load)
 #   bash scripts/test.sh --quick    all but the browser, live OpenSim and load tests (-m "not e2e and not
-#                                   opensim and not slow"); no chromium or OpenSim install
+#                                   opensim and not slow"); no chromium or OpenSim install; two workers, then
+#                                   the `serial` ones alone, as in the full run
 # Any other arguments go to pytest (one run, no workers).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -21,7 +22,11 @@ done
 if [ "$quick" = 1 ]; then
     python -m pip install -q --disable-pip-version-check -e ".[test]"
     python -c "import explorer.dynamics.warm"  # compile (or load) the numba loops once, before the tests
-    exec python -m pytest -q -m "not e2e and not opensim and not slow" ${args[@]+"${args[@]}"}
+    quick="not e2e and not opensim and not slow"
+    status=0
+    python -m pytest -q -n 2 --dist worksteal -m "$quick and not serial" ${args[@]+"${args[@]}"} || status=$?
+    python -m pytest -q -m "$quick and serial" ${args[@]+"${args[@]}"} || status=$?
+    exit $status
 fi
 
 if [ ! -x /usr/bin/chromium ]; then
