@@ -43,6 +43,14 @@ def sliders_show(panel):
     return tuple(float(h.value) for h in panel.sliders.values())
 
 
+async def connected(app):
+    """A client whose tab is built and showing its posture text, and that tab's posture panel."""
+    c = client_for(app)
+    await c.connect()
+    assert await c.wait(lambda: c.rows is not None and len(app.tabs) == 1, 60)
+    return c, only_tab(app), posture_panel(only_tab(app))
+
+
 async def moves(c, uuid, values, gap_s=0.03):
     for v in values:
         await c.set_value(uuid, v)
@@ -108,11 +116,7 @@ def test_a_move_while_the_tab_shows_a_posture_is_kept(app):
     shown_posture = (-10.0, 80.0, -70.0, -5.0)
 
     async def run():
-        c = client_for(app)
-        await c.connect()
-        assert await c.wait(lambda: c.rows is not None and len(app.tabs) == 1, 60)
-        tab = only_tab(app)
-        panel = posture_panel(tab)
+        c, tab, panel = await connected(app)
         # showing the pelvic tilt takes long: the user's move arrives while theta1..3 are already shown
         panel.sliders["pelvic_tilt"].on_update(lambda e: e.client is None and time.sleep(0.6))
         shown = threading.Thread(target=tab.state.set_posture, args=(shown_posture,), kwargs={"echo": True})
@@ -137,11 +141,7 @@ def test_a_posture_beyond_table_1_widens_the_sliders_and_is_shown_whole(app):
     beyond = (-50.0, 120.0, -160.0, 25.0)
 
     async def run():
-        c = client_for(app)
-        await c.connect()
-        assert await c.wait(lambda: c.rows is not None and len(app.tabs) == 1, 60)
-        tab = only_tab(app)
-        panel = posture_panel(tab)
+        c, tab, panel = await connected(app)
         await asyncio.to_thread(tab.state.set_posture, beyond, 4.0, True)
         settled = await c.wait(lambda: tuple(tab.state.view.result.postures[0]) == (4.0, *beyond), 10)
         await asyncio.sleep(0.5)  # anything late would land now
