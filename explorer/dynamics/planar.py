@@ -16,6 +16,7 @@ distal to it is z x (p - joint_j). Eq. 5 then gives the mass matrix for any link
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -73,6 +74,9 @@ def _mass_properties(sk: Skeleton, bilateral: bool) -> _MassProperties:
     mass = np.array([b.mass for b in bodies])
     link_of_body = np.array([link_of[b] for b in names])
     link_total = np.bincount(link_of_body, weights=mass, minlength=4)
+    for name, link, total in zip(LINK_NAMES, sm.links, link_total):  # a massless body loads (as in OpenSim), a massless link not
+        if not total > 0:
+            raise ModelError(f"{Path(sk.model.source).name}: the {name} link ({', '.join(link)}) has no mass: its bodies are all 0 kg")
     factor = np.array([2.0, 2.0, 2.0, 1.0]) if bilateral else np.ones(4)
     joint_index = [sk.index(b) for b in sm.joints]
     com = np.array([b.mass_center for b in bodies])

@@ -12,7 +12,8 @@ from explorer.osim.model import Model
 
 def validate(model: Model) -> Model:
     """Refuse a model no body could have (returns it unchanged otherwise): every number finite,
-    every body's mass > 0 and its inertia symmetric with no negative principal moment (a zero one,
+    every body's mass >= 0 (a massless body, OpenSim 4.6 loads: the Soccer Kick model's swivel; the
+    4-link model refuses a massless link, sagittal_model) and its inertia symmetric with no negative principal moment (a zero one,
     a point mass or a thin rod, OpenSim 4.6 loads and uses: leg6dof9musc's toes, 0, 0, 0.0009)."""
     src = Path(model.source).name
 
@@ -27,8 +28,8 @@ def validate(model: Model) -> Model:
         finite(f"{where} mass", b.mass)
         finite(f"{where} mass_center", b.mass_center)
         finite(f"{where} inertia", b.inertia)
-        if not b.mass > 0:
-            raise ModelError(f"{src}: {where}: mass {b.mass:g} kg, must be > 0")
+        if b.mass < 0:
+            raise ModelError(f"{src}: {where}: mass {b.mass:g} kg, must not be negative")
         inertia = np.asarray(b.inertia, dtype=float)
         scale = np.abs(inertia).max()
         if inertia.shape != (3, 3) or not np.allclose(inertia, inertia.T, rtol=0, atol=1e-12 * scale):

@@ -4,6 +4,7 @@ import json
 import subprocess
 import sys
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -164,11 +165,24 @@ def _osim_with(tmp_path, body, tag, value):
     return f
 
 
-@pytest.mark.parametrize("mass", ["0", "-1.25"])
-def test_zero_or_negative_body_mass_osim(tmp_path, mass):
-    f = _osim_with(tmp_path, "talus_r", "mass", mass)
+def test_negative_body_mass_osim(tmp_path):
+    f = _osim_with(tmp_path, "talus_r", "mass", "-1.25")
     r = run("evaluate", *POSTURE, "--model", str(f))
-    one_line_exit_2(r, "edited.osim", "Body 'talus_r'", "mass", "must be > 0")
+    one_line_exit_2(r, "edited.osim", "Body 'talus_r': mass -1.25 kg, must not be negative")
+
+
+def test_a_massless_body_is_read_as_opensim_reads_it_but_not_a_massless_link(tmp_path):
+    """A body of 0 kg (OpenSim 4.6 loads it: the Soccer Kick model's swivel) adds nothing to its
+    link; a link whose bodies are all massless would make the 4-link mass matrix meaningless."""
+    model = explorer.read_osim(_osim_with(tmp_path, "talus_r", "mass", "0"))
+    res = explorer.evaluate(model, [[0, -20, 90, -110, -15]])
+    feet = [model.bodies[b].mass for b in ("calcn_r", "toes_r")]
+    assert np.isclose(res.planar.link_mass[0], sum(feet))  # the foot link: calcn and toes only
+    assert np.all(np.isfinite(res.task_potentials)) and res.valid.all()
+    full = explorer.evaluate(explorer.read_osim(_osim_with(tmp_path, "talus_r", "mass", "0.1")), [[0, -20, 90, -110, -15]])
+    assert not np.array_equal(full.mass_matrix, res.mass_matrix)
+    r = run("evaluate", *POSTURE, "--model", str(_osim_with(tmp_path, "tibia_r", "mass", "0")))
+    one_line_exit_2(r, "the shank link (tibia_r) has no mass: its bodies are all 0 kg")
 
 
 @pytest.mark.parametrize("inertia, message", [
@@ -183,8 +197,8 @@ def test_physically_impossible_inertia_osim(tmp_path, inertia, message):
 
 
 @pytest.mark.parametrize("edit, message", [
-    (lambda d: d["bodies"][3].update(mass=0.0), "Body 'talus_r': mass 0 kg, must be > 0"),
-    (lambda d: d["bodies"][3].update(mass=-2.0), "Body 'talus_r': mass -2 kg, must be > 0"),
+    (lambda d: d["bodies"][2].update(mass=0.0), "the shank link (tibia_r) has no mass"),
+    (lambda d: d["bodies"][3].update(mass=-2.0), "Body 'talus_r': mass -2 kg, must not be negative"),
     (lambda d: d["bodies"][4].update(inertia=[[1e-4, 0, 0], [0, 2e-4, 0], [0, 0, -1e-3]]), "'calcn_r': inertia principal"),
     (lambda d: d["bodies"][1].update(mass_center=[0, float("nan"), 0]), "Body 'femur_r' mass_center: non-finite"),
     (lambda d: d["coordinates"][0].update(default=float("inf")), "non-finite"),
