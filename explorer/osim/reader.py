@@ -1,4 +1,5 @@
-"""Reading an OpenSim model file (.osim, format 40000) into the dataclasses of `model`.
+"""Reading an OpenSim model file (.osim, format 40000; 3.x files through `format3`) into the dataclasses
+of `model`.
 
 Anything that would change a number (a wrap surface other than a cylinder, another constraint,
 joint or function type, a path-point type we do not model) is refused with an error naming the
@@ -14,6 +15,7 @@ import numpy as np
 from defusedxml import ElementTree as SafeET  # refuses entity expansion and external entities
 
 from explorer.errors import ModelError
+from explorer.osim import format3
 from explorer.osim import functions as fn
 from explorer.osim import joints as osim_joints
 from explorer.osim.model import Body, Coordinate, CoordinateCoupler, Joint, Mesh, Model, TransformAxis, WrapCylinder
@@ -118,7 +120,10 @@ class _Reader(MuscleReading):
             raise self.fail("not an OpenSim model (<OpenSimDocument><Model> expected)")
         version = root.get("Version", "")
         if not version.isdigit() or int(version) < 30000:
-            raise self.fail(f"OpenSimDocument Version={version!r}: only format 30000+ (4.x files, 40000) is read")
+            raise self.fail(f"OpenSimDocument Version={version!r}: only format 30000+ (OpenSim 3.x and 4.x files) is "
+                            f"read; open it in OpenSim 4 and save it again")
+        if int(version) < 40000:
+            format3.upgrade(model_el, self.fail)  # the 3.x layout rewritten into 4.x's, as OpenSim does on load
 
         bodies = self.bodies(model_el)
         joints, coordinates = self.joints(model_el, bodies)
@@ -292,5 +297,5 @@ def _topological(joints: list[Joint], reader: _Reader) -> tuple[Joint, ...]:
 
 
 def read_osim(path: str | Path) -> Model:
-    """Parse an OpenSim 4.x model file."""
+    """Parse an OpenSim 4.x (or 3.x) model file."""
     return validate(_Reader(Path(path)).read())
