@@ -6,13 +6,23 @@ from __future__ import annotations
 import argparse
 import math
 import re
+import sys
 from pathlib import Path
 
 from explorer.dynamics.posture import MAX_ANGLE_DEG
 from explorer.errors import InputError
+from explorer.osim import loading
 
 # What argparse should read as a negative number, not an option: -20, -1e3, -.5, -inf, -nan.
 _NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*(e[-+]?\d+)?|\.\d+(e[-+]?\d+)?|inf(inity)?|nan)$", re.IGNORECASE)
+
+
+def load_model(model):
+    """loading.load_model, and a note on stderr naming the path forces it read past (not muscles)."""
+    m = loading.load_model(model)
+    if m.ignored_forces:
+        print(f"note: {Path(m.source).name}: not muscles, so not shown: {', '.join(m.ignored_forces)}", file=sys.stderr)
+    return m
 
 
 class _Parser(argparse.ArgumentParser):

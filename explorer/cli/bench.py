@@ -15,11 +15,11 @@ import tracemalloc
 import numpy as np
 
 from explorer.analyses.check3d import opensim_model_path
+from explorer.cli.arguments import load_model
 from explorer.dynamics.evaluation import evaluate
 from explorer.dynamics.grid import momentum_transfer_grid
 from explorer.dynamics.posture import INITIAL_POSTURE
 from explorer.dynamics.sagittal_model import sagittal_model
-from explorer.osim.loading import load_model
 
 # Targets (one posture ms, full grid ms): the issues' figures; LaiUhlrich2022 (wrapping, 40 muscles)
 # has its own, and so has any model with wrap cylinders (its scaled forms, Rajagopal2016, ...).

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from explorer.cli.arguments import _check_folder, _Parser  # noqa: F401 (_Parser: where it was)
+from explorer.cli.arguments import _check_folder, _Parser, load_model  # noqa: F401 (_Parser: where it was)
 from explorer.cli.generic import cmd_report, evaluate_generic, generic_for, generic_json, print_generic_table
 from explorer.cli.parser import build_parser
 from explorer.cli.session import cmd_session
@@ -21,7 +21,6 @@ from explorer.cli.trial_commands import _print_phases, cmd_compare_trials, cmd_t
 from explorer.dynamics.evaluation import Options, Result, evaluate
 from explorer.dynamics.posture import OPENSIM_COLUMNS, POSTURE_COLUMNS
 from explorer.errors import InputError, ModelError
-from explorer.osim.loading import load_model
 from explorer.paths.muscles import MOMENT_ARM_COORDINATES
 
 EXIT_BAD_INPUT = 2

@@ -7,12 +7,11 @@ import json
 import math
 import sys
 
-from explorer.cli.arguments import _check_folder
+from explorer.cli.arguments import _check_folder, load_model
 from explorer.cli.generic import add_table_columns, trial_generic
 from explorer.cli.session import print_notes
 from explorer.dynamics.evaluation import Options, evaluate
 from explorer.errors import InputError
-from explorer.osim.loading import load_model
 
 
 def cmd_trial(args) -> None:

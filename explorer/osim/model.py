@@ -164,6 +164,9 @@ class Model:
     muscles: tuple[Muscle, ...]
     gravity: np.ndarray = field(default_factory=lambda: np.array([0.0, -9.80665, 0.0]))
     constraints: tuple[CoordinateCoupler, ...] = ()  # enforced couplers, in file order
+    # path forces that are not muscles ("PathActuator 'assist'", ligaments, springs): read past, as a
+    # coordinate actuator is; no potential of theirs is computed, and no muscle's depends on them
+    ignored_forces: tuple[str, ...] = ()
     # the .osim bytes it was read from, kept only when that file is gone (an upload, explorer.uploads): what
     # needs the file again (the 3D check hands it to OpenSim) writes them out for the moment it reads them
     osim_bytes: bytes | None = field(default=None, repr=False)

@@ -127,11 +127,11 @@ class _Reader(MuscleReading):
 
         bodies = self.bodies(model_el)
         joints, coordinates = self.joints(model_el, bodies)
-        muscles = self.muscles(model_el, bodies, coordinates)
+        muscles, ignored = self.muscles(model_el, bodies, coordinates)
         constraints = self.constraints(model_el, coordinates)
         gravity = self.floats(model_el, "gravity", "Model", 3, "0 -9.80665 0")
         return Model(model_el.get("name", self.path.stem), str(self.path), bodies, joints, coordinates, muscles, gravity,
-                     constraints)
+                     constraints, ignored_forces=ignored)
 
     def constraints(self, model_el, coordinates) -> tuple[CoordinateCoupler, ...]:
         out = []

@@ -17,8 +17,11 @@ _SUPPORTED_MUSCLES = {"Thelen2003Muscle", "Millard2012EquilibriumMuscle", "Milla
 class MuscleReading:
     """The muscle part of the reader: needs the reader's `fail`, `text`, `floats`, `number`, `function`."""
 
-    def muscles(self, model_el, bodies, coordinates) -> tuple[Muscle, ...]:
-        out = []
+    def muscles(self, model_el, bodies, coordinates) -> tuple[tuple[Muscle, ...], tuple[str, ...]]:
+        """The muscles, and the path forces read past: those that are not muscles (no
+        max_isometric_force: a PathActuator, PathSpring, Ligament, ...). A muscle class not known here
+        is refused: its force-length curves would change a capacity."""
+        out, ignored = [], []
         forces = model_el.find("ForceSet/objects")
         for m in list(forces) if forces is not None else []:
             path_el = m.find("GeometryPath")
@@ -26,8 +29,11 @@ class MuscleReading:
                 continue  # not a path actuator (e.g. a coordinate actuator): no potential to compute
             name = m.get("name")
             where = f"{m.tag} {name!r}"
+            if m.tag not in _SUPPORTED_MUSCLES and m.find("max_isometric_force") is None:
+                ignored.append(where)
+                continue
             if m.tag not in _SUPPORTED_MUSCLES:
-                raise self.fail(f"{where}: force type {m.tag} is not supported")
+                raise self.fail(f"{where}: muscle type {m.tag} is not supported")
             points = []
             for p in path_el.findall("PathPointSet/objects/*"):
                 points.append(self.path_point(p, f"{where} {p.tag} {p.get('name')!r}", bodies, coordinates))
@@ -47,7 +53,7 @@ class MuscleReading:
                 self.active_force_length(m, where) if m.tag.startswith("Millard2012") else None,
                 self.scalar_parameters(m),
             ))
-        return tuple(out)
+        return tuple(out), tuple(ignored)
 
     def path_wraps(self, path_el, where, bodies, n_points: int) -> tuple[PathWrap, ...]:
         known = {w.name for b in bodies.values() for w in b.wrap_objects}

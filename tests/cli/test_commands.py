@@ -302,3 +302,24 @@ def test_launch_argument_errors(args, message):
     r = launch(*args)
     one_line_exit_2(r, message)
     assert "in use" not in r.stderr
+
+
+def test_a_path_force_that_is_not_a_muscle_is_noted_and_not_evaluated(tmp_path):
+    from explorer.app.panels.model import model_info
+    from tests.support import bundled_osim
+
+    assist = ('<PathActuator name="assist"><GeometryPath name="path"><PathPointSet><objects>'
+              '<PathPoint name="a1"><socket_parent_frame>/bodyset/pelvis</socket_parent_frame><location>0 0 0</location></PathPoint>'
+              '<PathPoint name="a2"><socket_parent_frame>/bodyset/tibia_r</socket_parent_frame><location>0 0 0</location></PathPoint>'
+              '</objects></PathPointSet></GeometryPath><optimal_force>300</optimal_force></PathActuator>')
+    text = bundled_osim("gait2354").read_text()
+    at = text.index("<ForceSet")
+    at = text.index("<objects>", at) + len("<objects>")
+    f = tmp_path / "assisted.osim"
+    f.write_text(text[:at] + assist + text[at:])
+    r = run("evaluate", *POSTURE, "--model", str(f), "--json")
+    assert r.returncode == 0, r.stderr
+    assert r.stderr.strip() == "note: assisted.osim: not muscles, so not shown: PathActuator 'assist'"
+    plain = run("evaluate", *POSTURE, "--json")
+    assert json.loads(r.stdout) == json.loads(plain.stdout)  # the bundled gait2354's numbers, unchanged by it
+    assert "Not muscles, so not shown: PathActuator 'assist'." in model_info(explorer.read_osim(f))

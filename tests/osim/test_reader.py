@@ -341,3 +341,28 @@ def test_scoped_property_names_as_opensim_writes_them(tmp_path):
     assert [m.name for m in model.muscles] == ["m1_r"]
     q = np.random.default_rng(2).uniform(-1, 1, size=(5, 3))
     assert np.array_equal(_synthetic_geometry(model, q)[2].lengths, _synthetic_geometry(plain, q)[2].lengths)
+
+
+_ASSIST = ("<PathActuator name=\"assist\"><GeometryPath name=\"path\"><PathPointSet><objects>"
+           "<PathPoint name=\"a1\"><socket_parent_frame>/bodyset/upper</socket_parent_frame><location>0 0 0</location></PathPoint>"
+           "<PathPoint name=\"a2\"><socket_parent_frame>/bodyset/tip</socket_parent_frame><location>0 0 0</location></PathPoint>"
+           "</objects></PathPointSet></GeometryPath><optimal_force>500</optimal_force></PathActuator>")
+
+
+def test_a_path_force_that_is_not_a_muscle_is_read_past_and_named(tmp_path):
+    """A PathActuator (an exoskeleton's cable, opensim-models' subject01_metabolics_path_actuator) has
+    a path but no muscle's parameters: read past like a coordinate actuator, named in the model; the
+    muscle's numbers are those of the model without it."""
+    plain = explorer.read_osim(_write(tmp_path, model_xml(), "plain.osim"))
+    text = model_xml().replace("</Thelen2003Muscle></objects>", "</Thelen2003Muscle>" + _ASSIST + "</objects>")
+    model = explorer.read_osim(_write(tmp_path, text))
+    assert model.ignored_forces == ("PathActuator 'assist'",) and plain.ignored_forces == ()
+    assert [m.name for m in model.muscles] == ["m1_r"]
+    q = {"q1": np.linspace(-1, 1, 7), "q2": np.linspace(-1.5, 1, 7), "q3": np.linspace(0.5, -0.5, 7)}
+    a, b = explorer.path_geometry(model, q), explorer.path_geometry(plain, q)
+    assert a.muscles == b.muscles and np.array_equal(a.lengths, b.lengths)
+    assert all(np.array_equal(a.moment_arm(c), b.moment_arm(c)) for c in q)
+    unknown = _ASSIST.replace("PathActuator", "FancyMuscle").replace("<optimal_force>", "<max_isometric_force>").replace(
+        "</optimal_force>", "</max_isometric_force>")
+    with pytest.raises(ModelError, match=r"^m.osim: FancyMuscle 'assist': muscle type FancyMuscle is not supported$"):
+        explorer.read_osim(_write(tmp_path, model_xml().replace("</Thelen2003Muscle></objects>", "</Thelen2003Muscle>" + unknown + "</objects>")))

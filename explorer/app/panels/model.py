@@ -41,6 +41,8 @@ def model_info(model, missing=(), file_name=None) -> str:
     txt = f"Model **{Path(name).stem}** ({model.name}, {n} right-side muscles), from `{name}`."
     if missing:
         txt += f" No bone meshes for {', '.join(missing)}: drawn without them."
+    if model.ignored_forces:
+        txt += f" Not muscles, so not shown: {', '.join(model.ignored_forces)}."
     return txt + " Sum muscle groups: capacities are summed over a group, potentials averaged (per newton)."
 
 
