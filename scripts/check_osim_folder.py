@@ -21,10 +21,15 @@ def compare(path: Path, postures: np.ndarray) -> str:
     try:
         model = explorer.read_osim(path)
         res = explorer.evaluate(model, postures)
-    except Exception as e:  # the explorer's own one-line refusals
+    except (explorer.ModelError, explorer.InputError) as e:  # the explorer's own one-line refusals
         return f"refused: {e}"
-    m = osim.Model(str(path))
-    state = m.initSystem()
+    except Exception as e:  # a bug: the reader should have refused it in one line
+        return f"FAILED ({type(e).__name__}): {e}"
+    try:
+        m = osim.Model(str(path))
+        state = m.initSystem()
+    except Exception as e:
+        return f"read by the explorer, but OpenSim 4.6 cannot load it: {str(e).splitlines()[0][:120]}"
     coords = m.getCoordinateSet()
     couplers = [osim.CoordinateCouplerConstraint.safeDownCast(m.getConstraintSet().get(i))
                 for i in range(m.getConstraintSet().getSize())]

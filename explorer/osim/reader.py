@@ -62,7 +62,7 @@ class _Reader(MuscleReading):
 
     def function(self, el, where: str):
         """The single function element inside `el` (a TransformAxis or a moving-point axis)."""
-        found = [c for c in el if c.tag in _FUNCTION_TAGS or c.tag.endswith("Function") or c.tag.endswith("Spline")]
+        found = _function_elements(el)
         if not found:
             raise self.fail(f"{where}: no function")
         f = found[0]
@@ -270,7 +270,10 @@ class _Reader(MuscleReading):
             norm = np.linalg.norm(axis)
             if norm == 0:
                 raise self.fail(f"{aw}: zero axis")
-            f = self.function(ta, aw)
+            if _function_elements(ta):
+                f = self.function(ta, aw)
+            else:  # as OpenSim's SpatialTransform: the identity of its coordinate, or 0 without one
+                f = fn.LinearFunction(1.0, 0.0) if cs else fn.Constant(0.0)
             if not cs and not f.is_constant:
                 raise self.fail(f"{aw}: a function of no coordinate that is not constant ({type(f).__name__})")
             if not cs:
@@ -279,6 +282,10 @@ class _Reader(MuscleReading):
                 continue  # identity: skipping it changes no number and saves work on every update
             axes.append(TransformAxis(aname, cs[0] if cs else None, axis / norm, f))
         return tuple(axes)
+
+
+def _function_elements(el) -> list:
+    return [c for c in el if c.tag in _FUNCTION_TAGS or c.tag.endswith("Function") or c.tag.endswith("Spline")]
 
 
 def _topological(joints: list[Joint], reader: _Reader) -> tuple[Joint, ...]:

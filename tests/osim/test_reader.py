@@ -8,7 +8,7 @@ import explorer
 from explorer.errors import ModelError
 from explorer.paths import kinematics, muscles
 from tests.support import bundled_osim, opensim_or_skip, random_postures
-from tests.support.synthetic import model_xml
+from tests.support.synthetic import ZERO, model_xml
 
 
 @pytest.mark.parametrize("name", ["gait2354", "gait2392"])
@@ -366,3 +366,16 @@ def test_a_path_force_that_is_not_a_muscle_is_read_past_and_named(tmp_path):
         "</optimal_force>", "</max_isometric_force>")
     with pytest.raises(ModelError, match=r"^m.osim: FancyMuscle 'assist': muscle type FancyMuscle is not supported$"):
         explorer.read_osim(_write(tmp_path, model_xml().replace("</Thelen2003Muscle></objects>", "</Thelen2003Muscle>" + unknown + "</objects>")))
+
+
+def test_a_transform_axis_without_a_function_is_what_opensim_gives_it(tmp_path):
+    """OpenSim's SpatialTransform gives an axis with no function the identity of its one coordinate
+    (LinearFunction 1, 0) or, with none, the Constant 0 (Moco's subject_20dof18musc_running)."""
+    plain = model_xml()
+    linear = "<LinearFunction name=\"function\"><coefficients>1 0</coefficients></LinearFunction></TransformAxis>"
+    bare = plain.replace(linear, "</TransformAxis>", 1).replace(ZERO + "</TransformAxis>", "</TransformAxis>", 1)
+    assert bare.count("<TransformAxis") == plain.count("<TransformAxis") and len(bare) < len(plain) - len(linear)
+    q = {"q1": np.linspace(-1, 1, 9), "q2": np.linspace(-1.5, 1, 9), "q3": np.linspace(0.7, -0.6, 9)}
+    a = explorer.path_geometry(explorer.read_osim(_write(tmp_path, bare, "bare.osim")), q)
+    b = explorer.path_geometry(explorer.read_osim(_write(tmp_path, plain)), q)
+    assert np.array_equal(a.lengths, b.lengths) and all(np.array_equal(a.moment_arm(c), b.moment_arm(c)) for c in q)
