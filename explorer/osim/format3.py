@@ -28,7 +28,22 @@ from xml.etree.ElementTree import SubElement
 
 import numpy as np
 
+OLDEST = 20302  # OpenSim 2.3's format: the 3.x layout (before it, muscles had a MusclePointSet, not a GeometryPath)
 _INERTIA = ("inertia_xx", "inertia_yy", "inertia_zz", "inertia_xy", "inertia_xz", "inertia_yz")
+
+
+# OpenSim's old type names, read under their current ones in a file of any version (its renameType)
+RENAMED = {"ActuatorSet": "ForceSet", "MuscleWrap": "PathWrap", "MuscleWrapSet": "PathWrapSet", "MusclePoint": "PathPoint",
+           "MuscleViaPoint": "ConditionalPathPoint", "MovingMusclePoint": "MovingPathPoint", "MusclePointSet": "PathPointSet",
+           "Schutte1993Muscle": "Schutte1993Muscle_Deprecated", "Delp1990Muscle": "Delp1990Muscle_Deprecated",
+           "natCubicSpline": "NaturalCubicSpline"}
+
+
+def rename_old_types(model_el) -> None:
+    """Each element of an old type name renamed in place to its current one (RENAMED)."""
+    for el in model_el.iter():
+        if el.tag in RENAMED:
+            el.tag = RENAMED[el.tag]
 
 
 def _child(parent, tag: str, text: str | None = None):

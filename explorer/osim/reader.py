@@ -119,9 +119,10 @@ class _Reader(MuscleReading):
         if root.tag != "OpenSimDocument" or model_el is None:
             raise self.fail("not an OpenSim model (<OpenSimDocument><Model> expected)")
         version = root.get("Version", "")
-        if not version.isdigit() or int(version) < 30000:
-            raise self.fail(f"OpenSimDocument Version={version!r}: only format 30000+ (OpenSim 3.x and 4.x files) is "
-                            f"read; open it in OpenSim 4 and save it again")
+        if not version.isdigit() or int(version) < format3.OLDEST:
+            raise self.fail(f"OpenSimDocument Version={version!r}: only format {format3.OLDEST}+ (OpenSim 2.3 and later) "
+                            f"is read; open it in OpenSim 4 and save it again")
+        format3.rename_old_types(model_el)
         if int(version) < 40000:
             format3.upgrade(model_el, self.fail)  # the 3.x layout rewritten into 4.x's, as OpenSim does on load
 

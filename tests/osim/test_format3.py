@@ -1,6 +1,7 @@
-"""OpenSim 3.x files (format 30000): read as OpenSim 4.6 converts them. The oracle is OpenSim twice:
-its own 4.0 conversion of the same file, committed (opensim-models' Models/Gait2392_Simbody/subject01.osim
-of its notebooks' 3.x subject01), and, where `opensim` imports, OpenSim reading the 3.x file live."""
+"""OpenSim 3.x files (format 30000) and 2.3's (20303, the same layout): read as OpenSim 4.6 converts
+them. The oracle is OpenSim twice: its own 4.0 conversion of the same file, committed (opensim-models'
+Models/Gait2392_Simbody/subject01.osim of its notebooks' 3.x subject01; for the notebooks' 2.3 gait2354,
+the bundled gait2354), and, where `opensim` imports, OpenSim reading the old file live."""
 
 import gzip
 
@@ -46,10 +47,26 @@ def test_a_3x_file_reads_as_opensim_converts_it(tmp_path, format3_text):
         assert np.array_equal(getattr(a, field), getattr(b, field)), field
 
 
+def _format2_text() -> str:
+    return gzip.decompress((REFERENCE / "gait2354_format20303.osim.gz").read_bytes()).decode()
+
+
+def test_a_2_3_file_reads_as_the_bundled_gait2354(tmp_path):
+    text = _format2_text()
+    assert 'OpenSimDocument Version="20303"' in text and "<MovingPathPoint" in text
+    post = random_postures(200, seed=6, wide=True)
+    a = explorer.evaluate(explorer.read_osim(_write(tmp_path, text, "gait2354_2x.osim")), post)
+    b = explorer.evaluate(explorer.load_model("gait2354"), post)
+    assert a.muscles == b.muscles and len(a.muscles) == 27
+    for field in FIELDS:
+        assert np.array_equal(getattr(a, field), getattr(b, field)), field
+
+
 @pytest.mark.opensim
-def test_live_opensim_reads_the_same_3x_file(tmp_path, format3_text):
+@pytest.mark.parametrize("which", ["3.x subject01", "2.3 gait2354"])
+def test_live_opensim_reads_the_same_old_file(tmp_path, format3_text, which):
     osim = opensim_or_skip()
-    path = _write(tmp_path, format3_text)
+    path = _write(tmp_path, format3_text if which.startswith("3") else _format2_text())
     res = explorer.evaluate(explorer.read_osim(path), random_postures(25, seed=8, wide=True))
     m = osim.Model(str(path))
     state = m.initSystem()
@@ -85,6 +102,15 @@ def test_a_missing_inertia_component_is_opensims_default_and_meshes_are_scaled(t
     assert femur[0].scale == (1.14724, 1.14724, 1.14724)  # the VisibleObject's (the scaled subject's) times its own 1
 
 
+def test_old_type_names_are_read_as_opensim_renames_them(tmp_path, format3_text):
+    old = format3_text.replace("<ConditionalPathPoint", "<MuscleViaPoint").replace("</ConditionalPathPoint>", "</MuscleViaPoint>")
+    old = old.replace("Millard2012EquilibriumMuscle", "Schutte1993Muscle")
+    assert "<MuscleViaPoint" in old and "<Schutte1993Muscle " in old
+    model = explorer.read_osim(_write(tmp_path, old))
+    semimem = model.muscle("semimem_r")
+    assert semimem.kind == "Schutte1993Muscle_Deprecated" and any(p.condition for p in semimem.points)
+
+
 def test_a_moving_point_axis_without_a_function_is_zero(tmp_path, format3_text):
     start = format3_text.index('<MovingPathPoint name="rect_fem_r-P3">')
     z0, z1 = format3_text.index("<z_location>", start), format3_text.index("</z_coordinate>", start)
@@ -101,8 +127,8 @@ def test_a_moving_point_axis_without_a_function_is_zero(tmp_path, format3_text):
      "CustomJoint 'ground_pelvis': <location_in_parent> is not numeric: '0 x 0'"),
     ("<inertia_xx>0.104233092183605</inertia_xx>", "<inertia_xx>inf</inertia_xx>", "Body 'pelvis': <inertia_xx> needs 1 finite numbers"),
     ("<body>pelvis</body>", "<body>nowhere</body>", "PathPoint 'glut_med1_r-P1': unknown body 'nowhere'"),
-    ('<OpenSimDocument Version="30000">', '<OpenSimDocument Version="20303">',
-     "OpenSimDocument Version='20303': only format 30000+ (OpenSim 3.x and 4.x files) is read; open it in OpenSim 4 and save it again"),
+    ('<OpenSimDocument Version="30000">', '<OpenSimDocument Version="20001">',
+     "OpenSimDocument Version='20001': only format 20302+ (OpenSim 2.3 and later) is read; open it in OpenSim 4 and save it again"),
 ])
 def test_a_broken_3x_file_is_refused_in_one_line(tmp_path, format3_text, old, new, message):
     with pytest.raises(ModelError) as e:
