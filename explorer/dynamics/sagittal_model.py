@@ -28,7 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from explorer.dynamics.posture import OPENSIM_COLUMNS, SagittalMapping, opensim_angles, sagittal_angles
+from explorer.dynamics.posture import OPENSIM_COLUMNS, SagittalMapping, as_postures, opensim_angles, sagittal_angles
 from explorer.errors import ModelError
 from explorer.memo import per_instance
 from explorer.osim.model import Model
@@ -314,4 +314,4 @@ def file_postures(model: Model, columns: list[str], values_deg: np.ndarray, wher
         if v < lo - RANGE_SLACK_DEG or v > hi + RANGE_SLACK_DEG:
             raise InputError(f"{where}: does not match model {model.name}: {name} is {v:.0f} deg (median), outside "
                              f"its range {lo:.0f}..{hi:.0f} deg (a file written for a model with another sign convention?)")
-    return posture_of(sm, cols)
+    return as_postures(posture_of(sm, cols), where)  # finite and within +-720 deg, or refused naming the file

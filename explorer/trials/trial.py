@@ -85,7 +85,7 @@ def _postures(table, where: str, model=None) -> tuple[np.ndarray, list[str]]:
     if not recording.in_degrees(table, where):
         cols = np.degrees(cols)
     # OPENSIM_COORDINATES order is ankle, knee, hip, lumbar, pelvis tilt (posture.OPENSIM_COLUMNS).
-    return sagittal_angles(cols), []
+    return as_postures(sagittal_angles(cols), where), []  # finite, within +-720 deg, or refused naming the file
 
 
 def read_mot(path: str | Path, model=None) -> Trial:

@@ -99,6 +99,16 @@ def test_bad_mot(tmp_path):
         trial.read_trial(f)
 
 
+def test_a_mot_frame_beyond_720_deg_is_refused_naming_the_file(tmp_path):
+    """A speeds file (OpenSim's *_Kinematics_u.sto) read as coordinates: plausible medians, one frame's
+    knee far beyond any angle (opensim-models' Hamner CMC results)."""
+    f = tmp_path / "speeds_u.sto"
+    f.write_text(MOT_HEADER + "".join(f"{t / 10}\t0\t80\t-90\t10\t-20\n" for t in range(5)) + "0.5\t0\t80\t-900\t10\t-20\n")
+    for model in (None, explorer.load_model("gait2354")):  # the paper's columns, or the model's own
+        with pytest.raises(InputError, match=r"^speeds_u.sto: row 5 theta0 is -810 deg, beyond \+-720 deg$"):
+            trial.read_trial(f, model)
+
+
 def test_grf_whose_time_does_not_increase_is_refused_and_nothing_is_loaded(tmp_path):
     lines = GRF.read_text().splitlines()
     end = next(i for i, ln in enumerate(lines) if ln.strip() == "endheader") + 2
