@@ -310,3 +310,30 @@ def test_capacity_colouring_follows_strength_on_a_fixed_scale(page):
     svg1 = _sagittal_svg(page)
     colours = lambda svg: set(re.findall(rb"stroke: ?(#[0-9a-f]{6})", svg))
     assert colours(svg1) != colours(svg0), "the muscle colours did not follow the strength change"
+
+
+def test_an_opensim_3x_model_with_a_path_actuator_uploads_and_moves(page, tmp_path):
+    """Another lab's OpenSim 3.x file (the tutorial's 3.x subject01) with an exoskeleton's cable added:
+    read as OpenSim converts it, the cable named as not a muscle, the body drawn and moving."""
+    import gzip
+
+    from tests.support import REFERENCE
+
+    text = gzip.decompress((REFERENCE / "subject01_format30000.osim.gz").read_bytes()).decode()
+    cable = ('<PathActuator name="assist"><GeometryPath><PathPointSet><objects>'
+             '<PathPoint name="a1"><location>0 0 0</location><body>pelvis</body></PathPoint>'
+             '<PathPoint name="a2"><location>0 0 0</location><body>tibia_r</body></PathPoint>'
+             '</objects></PathPointSet></GeometryPath><optimal_force>300</optimal_force></PathActuator>')
+    at = text.index("<objects>", text.index("<ForceSet")) + len("<objects>")
+    f = tmp_path / "lab_subject_3x.osim"
+    f.write_text(text[:at] + cable + text[at:])
+    open_folder(page, "Model & groups")
+    upload(page, "Upload .osim", f)
+    wait_text(page, "Model lab_subject_3x (subject01, 46 right-side muscles)", timeout=30000)
+    wait_text(page, "Not muscles, so not shown: PathActuator 'assist'.")
+    assert "was not loaded" not in body(page)
+    before = derived_angles(page)
+    from helpers import press_slider
+
+    press_slider(page, 0, "ArrowLeft", times=3)
+    assert wait_change(page, derived_angles, before) != before
