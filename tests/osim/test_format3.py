@@ -10,8 +10,7 @@ import pytest
 
 import explorer
 from explorer.errors import ModelError
-from explorer.paths import muscles
-from tests.support import REFERENCE, opensim_or_skip, random_postures
+from tests.support import REFERENCE, opensim_or_skip, random_postures, worst_against_opensim
 
 FIELDS = ("lengths", "moment_arms", "mass_matrix", "com_jacobian", "joint_potentials", "task_potentials", "com",
           "body_transforms")
@@ -68,21 +67,8 @@ def test_live_opensim_reads_the_same_old_file(tmp_path, format3_text, which):
     osim = opensim_or_skip()
     path = _write(tmp_path, format3_text if which.startswith("3") else _format2_text())
     res = explorer.evaluate(explorer.read_osim(path), random_postures(25, seed=8, wide=True))
-    m = osim.Model(str(path))
-    state = m.initSystem()
-    coords = m.getCoordinateSet()
-    arm_coords = [coords.get(c) for c in muscles.MOMENT_ARM_COORDINATES]
-    worst_length = worst_arm = 0.0
-    for i in range(len(res.postures)):
-        for c, v in zip(res.coordinate_names, res.coordinates[i]):
-            coords.get(c).setValue(state, float(v), False)
-        m.realizePosition(state)
-        for j, name in enumerate(res.muscles):
-            mus = m.getMuscles().get(name)
-            worst_length = max(worst_length, abs(mus.getLength(state) - res.lengths[i, j]))
-            worst_arm = max(worst_arm, max(abs(mus.computeMomentArm(state, c) - res.moment_arms[i, j, k])
-                                           for k, c in enumerate(arm_coords)))
-    assert worst_length < 1e-12 and worst_arm < 1e-12, (worst_length, worst_arm)
+    worst_length, worst_arm, worst_origin = worst_against_opensim(osim, path, res)
+    assert worst_length < 1e-12 and worst_arm < 1e-12 and worst_origin < 1e-9, (worst_length, worst_arm, worst_origin)
 
 
 def _edited(text: str, old: str, new: str, count: int = 1) -> str:

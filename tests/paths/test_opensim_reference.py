@@ -7,7 +7,7 @@ import pytest
 import explorer
 from explorer.dynamics.evaluation import right_side_muscles
 from explorer.paths import kinematics, muscles
-from tests.support import REFERENCE, bundled_osim, opensim_or_skip, random_postures
+from tests.support import REFERENCE, bundled_osim, opensim_or_skip, random_postures, worst_against_opensim
 
 TOL = 1e-6  # m: the bar; the measured agreement is ~1e-15
 
@@ -60,24 +60,7 @@ def test_live_opensim_at_new_postures(name):
     path = bundled_osim(name)
     model = explorer.load_model(name)
     res = explorer.evaluate(model, random_postures(40, seed=7, wide=True))
-    m = osim.Model(str(path))
-    state = m.initSystem()
-    coords = m.getCoordinateSet()
-    arm_coords = [coords.get(c) for c in muscles.MOMENT_ARM_COORDINATES]
-    worst_len = worst_arm = worst_origin = 0.0
-    for i in range(len(res.postures)):
-        for c, v in zip(res.coordinate_names, res.coordinates[i]):
-            coords.get(c).setValue(state, float(v), False)
-        m.realizePosition(state)
-        for j, name_j in enumerate(res.muscles):
-            mus = m.getMuscles().get(name_j)
-            worst_len = max(worst_len, abs(mus.getLength(state) - res.lengths[i, j]))
-            for k, c in enumerate(arm_coords):
-                worst_arm = max(worst_arm, abs(mus.computeMomentArm(state, c) - res.moment_arms[i, j, k]))
-        # Our ground frame is OpenSim's with pelvis_tx/ty moved to put the pivot at the origin.
-        for b, body in enumerate(res.bodies):
-            p = m.getBodySet().get(body).getTransformInGround(state).p()
-            worst_origin = max(worst_origin, np.abs(np.array([p[0], p[1], p[2]]) - res.body_transforms[i, b, :3, 3]).max())
+    worst_len, worst_arm, worst_origin = worst_against_opensim(osim, path, res)
     assert worst_len < TOL and worst_arm < TOL and worst_origin < 1e-9
 
 
@@ -171,25 +154,5 @@ def test_a_model_scaled_by_opensim_at_test_time(tmp_path, name, mass):
     assert sum(b.mass for b in model.bodies.values()) == pytest.approx(mass, rel=1e-12)
     assert model.bodies["femur_r"].mass != generic.bodies["femur_r"].mass
     res = explorer.evaluate(model, random_postures(12, seed=9, wide=True))
-    m = osim.Model(str(path))
-    state = m.initSystem()
-    coords = m.getCoordinateSet()
-    arm_coords = [coords.get(c) for c in muscles.MOMENT_ARM_COORDINATES]
-    couplers = [osim.CoordinateCouplerConstraint.safeDownCast(m.getConstraintSet().get(i))
-                for i in range(m.getConstraintSet().getSize())]
-    worst_len = worst_arm = 0.0
-    for i in range(len(res.postures)):
-        for c, v in zip(res.coordinate_names, res.coordinates[i]):
-            coords.get(c).setValue(state, float(v), False)
-        for cc in couplers:  # the patellae, by OpenSim's own coupler function
-            x = coords.get(cc.getIndependentCoordinateNames().get(0)).getValue(state)
-            scale = float(cc.getPropertyByName("scale_factor").toString())
-            value = scale * cc.getFunction().calcValue(osim.Vector(1, x))
-            coords.get(cc.getDependentCoordinateName()).setValue(state, value, False)
-        m.realizePosition(state)
-        for j, mname in enumerate(res.muscles):
-            mus = m.getMuscles().get(mname)
-            worst_len = max(worst_len, abs(mus.getLength(state) - res.lengths[i, j]))
-            for k, c in enumerate(arm_coords):
-                worst_arm = max(worst_arm, abs(mus.computeMomentArm(state, c) - res.moment_arms[i, j, k]))
+    worst_len, worst_arm, _ = worst_against_opensim(osim, path, res)
     assert worst_len < TOL and worst_arm < TOL  # measured ~1e-15 m and ~1e-14 m

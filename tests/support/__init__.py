@@ -30,6 +30,38 @@ def opensim_or_skip():
     return opensim
 
 
+def worst_against_opensim(osim, path, res) -> tuple[float, float, float]:
+    """OpenSim 4.6 loads `path` and is set to each posture of `res` (an explorer Result of that file):
+    the largest |length - OpenSim|, |moment arm - OpenSim| (about MOMENT_ARM_COORDINATES) and |body
+    origin - OpenSim| (m; our ground is OpenSim's with pelvis_tx/ty moved to put the pivot at the origin)."""
+    from explorer.paths import muscles
+
+    m = osim.Model(str(path))
+    state = m.initSystem()
+    coords = m.getCoordinateSet()
+    arm_coords = [coords.get(c) for c in muscles.MOMENT_ARM_COORDINATES]
+    couplers = [osim.CoordinateCouplerConstraint.safeDownCast(m.getConstraintSet().get(i))
+                for i in range(m.getConstraintSet().getSize())]
+    worst_len = worst_arm = worst_origin = 0.0
+    for i in range(len(res.postures)):
+        for c, v in zip(res.coordinate_names, res.coordinates[i]):
+            coords.get(c).setValue(state, float(v), False)
+        for cc in couplers:  # a coupled coordinate (a patella) by OpenSim's own coupler function
+            x = coords.get(cc.getIndependentCoordinateNames().get(0)).getValue(state)
+            scale = float(cc.getPropertyByName("scale_factor").toString())
+            coords.get(cc.getDependentCoordinateName()).setValue(state, scale * cc.getFunction().calcValue(osim.Vector(1, x)), False)
+        m.realizePosition(state)
+        for j, name in enumerate(res.muscles):
+            mus = m.getMuscles().get(name)
+            worst_len = max(worst_len, abs(mus.getLength(state) - res.lengths[i, j]))
+            for k, c in enumerate(arm_coords):
+                worst_arm = max(worst_arm, abs(mus.computeMomentArm(state, c) - res.moment_arms[i, j, k]))
+        for b, body in enumerate(res.bodies):
+            p = m.getBodySet().get(body).getTransformInGround(state).p()
+            worst_origin = max(worst_origin, np.abs(np.array([p[0], p[1], p[2]]) - res.body_transforms[i, b, :3, 3]).max())
+    return worst_len, worst_arm, worst_origin
+
+
 def random_postures(n: int, seed: int = 0, wide: bool = False) -> np.ndarray:
     """(n, 5) theta0..3, pelvic tilt (deg) over Table 1's ranges, or beyond them with wide=True."""
     rng = np.random.default_rng(seed)
