@@ -1,5 +1,6 @@
-"""OpenSim 3.x model files (format 30000-30516) rewritten in place into the 4.x layout the reader reads,
-as OpenSim 4.6 converts them on load (its updateFromXMLNode of Joint, Body, the path points):
+"""OpenSim 3.x model files (format 30000) and 2.3-2.4's (20302, 20303: the same layout) rewritten in
+place into the 4.x layout the reader reads, as OpenSim 4.6 converts them on load (its
+updateFromXMLNode of Joint, Body, the path points):
 
 - each Body's nested <Joint> moves to the model's JointSet: the parent is <parent_body>, the child the
   body it sits in; <location_in_parent>/<orientation_in_parent> become a PhysicalOffsetFrame on the
@@ -19,7 +20,9 @@ as OpenSim 4.6 converts them on load (its updateFromXMLNode of Joint, Body, the 
   a mesh with an offset <transform> is left out (drawing only: no number depends on it).
 
 A reversed joint (<reverse>true, which OpenSim turns into a joint the other way round) is refused in
-one line. Files before format 30000 (OpenSim 2.x) are refused by the reader.
+one line. Files before format 20302 (OpenSim 1.x to 2.2: muscles without a GeometryPath) are refused
+by the reader, and so are OpenSim 4.0 betas' layouts (30501-30516, joints with <connectors>). Old type
+names (MuscleViaPoint, Schutte1993Muscle, ...) are renamed in a file of any version (RENAMED).
 """
 
 from __future__ import annotations
