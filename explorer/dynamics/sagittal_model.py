@@ -97,8 +97,10 @@ def sagittal_model(model: Model) -> SagittalModel:
         return tuple(sorted((b for b in _subtree(children, root) if b not in below), key=order.get))
 
     foot = bodies(FOOT_ROOT)
-    if HEEL_BODY not in foot or TOE_BODY not in foot:
-        raise ModelError(f"{model.name}: {HEEL_BODY!r} and {TOE_BODY!r} must hang below {FOOT_ROOT!r}")
+    if HEEL_BODY not in foot or TOE_BODY not in foot:  # e.g. Moco's squatToStand, standing on a welded calcn_r
+        root = next((f" (it is rooted at {j.child!r}: a chain standing on its foot is not read)" for j in model.joints
+                     if j.parent == "ground" and j.child in (HEEL_BODY, TOE_BODY, FOOT_ROOT)), "")
+        raise ModelError(f"{model.name}: {HEEL_BODY!r} and {TOE_BODY!r} must hang below {FOOT_ROOT!r}{root}")
     hat = (PELVIS,) + bodies(TORSO)
     links = (foot, bodies(SHANK_ROOT, FOOT_ROOT), bodies(THIGH_ROOT, SHANK_ROOT), hat)
     by_child = {j.child: j for j in model.joints}

@@ -243,3 +243,20 @@ def test_a_held_joint_in_the_chain_is_refused_naming_it(tmp_path):
     with pytest.raises(ModelError) as e:  # ... but the 4-link model needs it to move
         sagittal.sagittal_model(model)
     assert "EllipsoidJoint 'knee_r' gives the knee angle" in str(e.value) and "\n" not in str(e.value)
+
+
+def test_a_model_standing_on_its_foot_is_refused_saying_so(tmp_path):
+    """A chain rooted at a welded foot (Moco's squatToStand_3dof9musc: ground -> calcn_r -> talus_r ->
+    tibia_r -> femur_r -> pelvis) has its foot above the leg, not below: refused, naming the root."""
+    import re
+
+    text = (ASSETS / "osim" / "gait2354_simbody.osim").read_text()
+    subtalar = re.search(r'<CustomJoint name="subtalar_r">.*?</CustomJoint>', text, flags=re.S).group(0)
+    assert subtalar.count("<socket_parent>/bodyset/talus_r</socket_parent>") == 1
+    path = tmp_path / "standing.osim"
+    path.write_text(text.replace(subtalar, subtalar.replace("<socket_parent>/bodyset/talus_r</socket_parent>",
+                                                            "<socket_parent>/ground</socket_parent>")))
+    with pytest.raises(ModelError) as e:
+        sagittal.sagittal_model(explorer.read_osim(path))
+    assert str(e.value) == ("3DGaitModel2354: 'calcn_r' and 'toes_r' must hang below 'talus_r' "
+                            "(it is rooted at 'calcn_r': a chain standing on its foot is not read)")
