@@ -57,7 +57,8 @@ def _child(parent, tag: str, text: str | None = None):
 
 def _text(el, tag: str, default: str) -> str:
     found = el.find(tag)
-    return (found.text or "").strip() or default if found is not None else default
+    text = (found.text or "").strip() if found is not None else ""
+    return text or default
 
 
 def _rename(el, old: str, new: str) -> None:
@@ -70,8 +71,8 @@ def upgrade(model_el, fail) -> None:
     body_set = model_el.find("BodySet/objects")
     joint_set = model_el.find("JointSet/objects")
     if joint_set is None:
-        holder = model_el.find("JointSet") if model_el.find("JointSet") is not None else _child(model_el, "JointSet")
-        joint_set = _child(holder, "objects")
+        holder = model_el.find("JointSet")
+        joint_set = _child(holder if holder is not None else _child(model_el, "JointSet"), "objects")
     for body in list(body_set) if body_set is not None else []:
         if body.tag != "Body":
             continue

@@ -1,4 +1,4 @@
-"""Reading an OpenSim model file (.osim, format 40000; 3.x files through `format3`) into the dataclasses
+"""Reading an OpenSim model file (.osim, format 40000; 3.x and 2.3 files through `format3`) into the dataclasses
 of `model`.
 
 Anything that would change a number (a wrap surface other than a cylinder, another constraint,
@@ -305,5 +305,5 @@ def _topological(joints: list[Joint], reader: _Reader) -> tuple[Joint, ...]:
 
 
 def read_osim(path: str | Path) -> Model:
-    """Parse an OpenSim 4.x (or 3.x) model file."""
+    """Parse an OpenSim 4.x (or 3.x, 2.3-2.4) model file."""
     return validate(_Reader(Path(path)).read())

@@ -12,9 +12,10 @@ from explorer.osim.model import Model
 
 def validate(model: Model) -> Model:
     """Refuse a model no body could have (returns it unchanged otherwise): every number finite,
-    every body's mass >= 0 (a massless body, OpenSim 4.6 loads: the Soccer Kick model's swivel; the
-    4-link model refuses a massless link, sagittal_model) and its inertia symmetric with no negative principal moment (a zero one,
-    a point mass or a thin rod, OpenSim 4.6 loads and uses: leg6dof9musc's toes, 0, 0, 0.0009)."""
+    every body's mass >= 0 (a massless body OpenSim 4.6 loads: the Soccer Kick model's swivel; a
+    massless 4-link link is refused where the links are lumped, dynamics.planar) and its inertia
+    symmetric with no negative principal moment (a zero one, a point mass or a thin rod, OpenSim 4.6
+    loads and uses: leg6dof9musc's toes, 0, 0, 0.0009)."""
     src = Path(model.source).name
 
     def finite(where: str, *values) -> None:
