@@ -39,27 +39,50 @@ def test_cache_entries_are_saved_and_loaded_under_the_folders_lock():
     assert entries.save.__name__ == "locked_save" and entries.load.__name__ == "locked_load"
 
 
-def test_an_edited_kernel_file_clears_the_packages_numba_cache(tmp_path, monkeypatch):
+def test_an_edited_kernel_file_clears_the_installs_numba_cache(tmp_path):
     """The stamp covers every file holding a compiled loop: a changed helper file clears them all."""
-    pkg = tmp_path / "explorer"
-    (pkg / "paths" / "__pycache__").mkdir(parents=True)
-    (pkg / "__pycache__").mkdir()
+    pkg, cache = tmp_path / "explorer", tmp_path / "cache"
+    (pkg / "paths").mkdir(parents=True)
+    (cache / "paths").mkdir(parents=True)
     helper = pkg / "paths" / "helpers.py"
     helper.write_text("from explorer.jit import jit\n")
     (pkg / "other.py").write_text("x = 1\n")
-    cached = pkg / "paths" / "__pycache__" / "helpers.f-1.py311.nbi"
-    monkeypatch.setattr(compiled, "_PACKAGE", pkg)
-    compiled._refresh()
-    assert (pkg / "__pycache__" / "kernels.stamp").is_file()
+    cached = cache / "paths" / "helpers.f-1.py311.nbi"
+    compiled._refresh(pkg, cache)
+    assert (cache / "kernels.stamp").is_file()
     cached.write_bytes(b"index")
-    compiled._refresh()  # nothing changed: the cache stays
+    compiled._refresh(pkg, cache)  # nothing changed: the cache stays
     assert cached.exists()
     (pkg / "other.py").write_text("x = 2\n")  # not a kernel file
-    compiled._refresh()
+    compiled._refresh(pkg, cache)
     assert cached.exists()
     helper.write_text("from explorer.jit import jit\n# edited\n")
-    compiled._refresh()
+    compiled._refresh(pkg, cache)
     assert not cached.exists()
+
+
+def test_the_cache_lock_and_stamp_live_in_the_users_cache_folder_never_in_the_package():
+    from explorer.paths.wrap import rounds as wrap_rounds
+
+    folder = wrap_rounds.wrap_rows._cache._cache_path
+    assert str(folder).startswith(str(compiled.CACHE_DIR)), folder
+    assert compiled._PACKAGE not in [compiled.CACHE_DIR, *compiled.CACHE_DIR.parents]
+    assert (compiled.CACHE_DIR / "kernels.stamp").is_file()
+    written = [p for p in compiled._PACKAGE.rglob("*") if p.suffix in (".nbi", ".nbc", ".stamp")
+               or p.name == compiled._LOCK_NAME]
+    assert not written, written[:5]
+
+
+def test_numba_cache_dir_is_honoured(tmp_path):
+    import subprocess
+    import sys
+
+    from tests.support import ROOT
+
+    out = subprocess.run([sys.executable, "-c", "from explorer import jit; print(jit.CACHE_DIR)"], cwd=ROOT,
+                         env={**__import__("os").environ, "NUMBA_CACHE_DIR": str(tmp_path)}, capture_output=True,
+                         text=True, check=True).stdout.strip()
+    assert out.startswith(str(tmp_path / "explorer")), out
 
 
 @pytest.mark.slow

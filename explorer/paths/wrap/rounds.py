@@ -4,9 +4,8 @@ The algorithm is described in explorer/wrapping.py; this is its loop, one (postu
 a time in numba: each row's path lives in S = P + 2W slots (its points, then two per wrap), a
 slot's place in the path being an ordering key. Per row: up to 8 rounds; per round each wrap
 object in turn; per wrap every candidate segment in path order through `cylinder.wrap_cylinder`.
-Compiled once per install (numba's cache next to this file, or its user-wide cache where the
-install is read-only). After editing cylinder.py or spiral.py, delete explorer/__pycache__/*.nb*:
-numba's cache follows this file's time stamp only.
+Compiled once per install, cached in the user's cache folder (explorer.jit.CACHE_DIR); an edit of
+any file holding a compiled loop clears that cache (explorer.jit._refresh).
 """
 
 from __future__ import annotations
