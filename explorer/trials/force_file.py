@@ -47,7 +47,7 @@ STATIC_OPTIMIZATION, CMC, UNKNOWN = "static optimization", "CMC", "unknown"
 TITLES = {"static optimization": STATIC_OPTIMIZATION, "actuatorforces": CMC}
 RESIDUAL_NAMES = ("FX", "FY", "FZ", "MX", "MY", "MZ")  # CMC/RRA's pelvis residual actuators (N, N m)
 MAX_ABS_FORCE = 1e6  # N or N m: larger is no body's force (a unit or a column gone wrong)
-GAP_FACTOR = 5.0  # a frame interval this many times the median one is a gap (CMC's own steps vary 0.16-1.6x)
+GAP_FACTOR = 3.0  # an interval over this many median ones is a gap (CMC's own steps vary 0.16-1.6x; one dropped frame: 2x)
 MUSCLE, UNUSED, RESERVE, RESIDUAL, UNKNOWN_COLUMN = "muscle", "unused", "reserve", "residual", "unknown"
 
 
