@@ -75,29 +75,23 @@ def _horner(c: np.ndarray, u: np.ndarray) -> np.ndarray:
     return out
 
 
-@lru_cache(maxsize=32)
-def _millard_curve(params: ActiveForceLength):
-    cx, cy = _millard_control_points(params)
+def _bezier_table(cx: np.ndarray, cy: np.ndarray):
+    """A SmoothSegmentedFunction's quintic Bezier segments ((K, 6) control points, x increasing
+    along the whole curve) ready for `_bezier_inside`: power-basis x, y and dx/du, and a table of
+    (x, segment + u) that gives every Newton start value."""
     px, py = _power_basis(cx), _power_basis(cy)
     dpx = px[:, :-1] * np.arange(5, 0, -1)
-    # x increases along the whole curve: one table of (x, segment + u) gives every start value.
     u = np.linspace(0.0, 1.0, 129)
     xs = np.concatenate([_horner(np.repeat(px[k:k + 1], len(u), 0), u)[:-1] for k in range(len(px))] + [cx[-1:, -1]])
     us = np.concatenate([k + u[:-1] for k in range(len(px))] + [np.array([len(px) - 1e-12])])
     return px, py, dpx, xs, us
 
 
-def millard_active_force_length(params: ActiveForceLength, normalized: np.ndarray) -> np.ndarray:
-    """Millard 2012's active force-length multiplier at normalised fibre lengths (any shape), as
-    OpenSim's SmoothSegmentedFunction computes it: on the corner whose x range holds l~, the Bezier
-    parameter u solved from x(u) = l~ (Newton from a tabulated start, to OpenSim's 100 eps), then
-    y(u); the minimum value outside [min, max] active fibre length."""
-    px, py, dpx, xs, us = _millard_curve(params)
-    x = np.asarray(normalized, float)
-    flat = x.reshape(-1)
-    out = np.full(flat.shape, params.minimum_value)
-    inside = (flat >= xs[0]) & (flat <= xs[-1])
-    xi = flat[inside]
+def _bezier_inside(table, xi: np.ndarray) -> np.ndarray:
+    """y at 1-D x within the curve's x range [xs[0], xs[-1]]: on the segment whose x range holds x,
+    the Bezier parameter u solved from x(u) = x (Newton from the tabulated start, to OpenSim's
+    100 eps), then y(u)."""
+    px, py, dpx, xs, us = table
     g = np.interp(xi, xs, us)
     seg = np.minimum(g.astype(int), len(px) - 1)
     u = g - seg
@@ -106,7 +100,26 @@ def millard_active_force_length(params: ActiveForceLength, normalized: np.ndarra
         slope = _horner(cd, u)
         f = _horner(cx, u) - xi
         u = np.clip(u - np.where(slope > 0, f / np.where(slope > 0, slope, 1.0), 0.0), 0.0, 1.0)
-    out[inside] = _horner(cy, u)
+    return _horner(cy, u)
+
+
+@lru_cache(maxsize=32)
+def _millard_curve(params: ActiveForceLength):
+    return _bezier_table(*_millard_control_points(params))
+
+
+def millard_active_force_length(params: ActiveForceLength, normalized: np.ndarray) -> np.ndarray:
+    """Millard 2012's active force-length multiplier at normalised fibre lengths (any shape), as
+    OpenSim's SmoothSegmentedFunction computes it: on the corner whose x range holds l~, the Bezier
+    parameter u solved from x(u) = l~ (Newton from a tabulated start, to OpenSim's 100 eps), then
+    y(u); the minimum value outside [min, max] active fibre length."""
+    table = _millard_curve(params)
+    xs = table[3]
+    x = np.asarray(normalized, float)
+    flat = x.reshape(-1)
+    out = np.full(flat.shape, params.minimum_value)
+    inside = (flat >= xs[0]) & (flat <= xs[-1])
+    out[inside] = _bezier_inside(table, flat[inside])
     return out.reshape(x.shape)
 
 
