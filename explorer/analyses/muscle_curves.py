@@ -6,6 +6,7 @@ f_L is capacity's (`capacity.fibre_state`). Here, batched over (N, M) arrays:
 - `force_velocity`: f_V at the normalised fibre velocity v~ = v / (max_contraction_velocity x
   optimal_fiber_length) (dimensionless, positive = lengthening), at full activation.
 - `passive_force_length`: f_PE at the normalised fibre length l~ = l / optimal_fiber_length.
+- `normalized_fibre_velocity`: v~ from fibre velocities in m/s.
 
 Thelen2003Muscle (Thelen 2003, eqs 3, 6, 7, as OpenSim's Thelen2003Muscle.cpp has them):
   f_PE = (exp(KshapePassive (l~ - 1) / FmaxMuscleStrain) - 1) / (exp(KshapePassive) - 1) for l~ > 1,
@@ -22,6 +23,8 @@ Millard2012EquilibriumMuscle: its ForceVelocityCurve and FiberForceLengthCurve, 
   OpenSim's quirk: with a rigid tendon (ignore_tendon_compliance) the muscle sets the curve's
   concentric_slope_at_vmax and eccentric_slope_at_vmax to 0 (extendFinalizeFromProperties), so
   `force_velocity` does too; `millard_force_velocity` is the curve as its parameters give it.
+  (Not a curve, so not here: a Millard muscle with fiber_damping >= 0.001 also pulls with
+  F_max fiber_damping v~ along the fibre.)
 All checked against OpenSim in tests/analyses/test_muscle_curves.py.
 """
 

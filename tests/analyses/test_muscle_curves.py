@@ -132,3 +132,143 @@ def test_thelen_force_velocity_equals_opensims_at_a_given_velocity(gait2354):
             assert np.all(ours[v <= -1] == 0) and np.all(np.abs(ref[v <= -1]) < 1e-12)
             worst = max(worst, np.max(np.abs(ours - ref)[v > -1] / ref[v > -1]))
     assert worst < 1e-9
+
+
+FV_CURVES = [mc.ForceVelocity(), mc.ForceVelocity(0.1, 0.3, 4.0, 0.05, 0.2, 1.6, 0.3, 0.5),
+             mc.ForceVelocity(0.0, 0.15, 8.0, 0.0, 0.1, 1.8, 1.0, 0.0)]
+FPE_CURVES = [mc.FiberForceLength(), mc.FiberForceLength(-0.1, 0.5), mc.FiberForceLength(0.05, 0.6, 0.3, 4.0, 0.4)]
+
+
+def _osim_fv(osim, p):
+    return osim.ForceVelocityCurve(p.concentric_slope_at_vmax, p.concentric_slope_near_vmax, p.isometric_slope,
+                                   p.eccentric_slope_at_vmax, p.eccentric_slope_near_vmax,
+                                   p.max_eccentric_velocity_force_multiplier, p.concentric_curviness,
+                                   p.eccentric_curviness)
+
+
+def _osim_fpe(osim, p):
+    c = osim.FiberForceLengthCurve()
+    c.setCurveStrains(p.strain_at_zero_force, p.strain_at_one_norm_force)
+    if p.curviness is not None:
+        c.setOptionalProperties(p.stiffness_at_low_force, p.stiffness_at_one_norm_force, p.curviness)
+    return c
+
+
+def _relative(ours, ref):
+    pos = np.abs(ref) > 0
+    assert np.all(ours[~pos] == 0)
+    return np.max(np.abs(ours - ref)[pos] / np.abs(ref[pos]))
+
+
+@pytest.mark.opensim
+@pytest.mark.parametrize("params", FV_CURVES)
+def test_millard_force_velocity_curve_equals_opensims(params):
+    """OpenSim's ForceVelocityCurve of these parameters, from v~ = -1.6 to 1.6 (its linear ends past +-1)."""
+    osim = opensim_or_skip()
+    curve = _osim_fv(osim, params)
+    v = np.concatenate([np.linspace(-1.6, 1.6, 6401), [-1.0, -0.9, 0.0, 0.9, 1.0]])
+    ref = np.array([curve.calcValue(float(x)) for x in v])
+    ours = mc.millard_force_velocity(params, v)
+    assert np.abs(ours - ref).max() < 1e-12 and _relative(ours, ref) < 1e-9
+
+
+@pytest.mark.opensim
+@pytest.mark.parametrize("params", FPE_CURVES)
+def test_millard_passive_force_length_curve_equals_opensims(params):
+    """OpenSim's FiberForceLengthCurve of these strains, with its stiffnesses and curviness given or,
+    absent, as OpenSim fills them in (2 / (e1 - e0), 0.2, 0.75)."""
+    osim = opensim_or_skip()
+    curve = _osim_fpe(osim, params)
+    assert (curve.getStiffnessAtLowForceInUse(), curve.getStiffnessAtOneNormForceInUse(),
+            curve.getCurvinessInUse()) == pytest.approx(params.in_use(), rel=1e-15)
+    x = np.concatenate([np.linspace(0.3, 2.2, 6401), [1.0 + params.strain_at_zero_force,
+                                                     1.0 + params.strain_at_one_norm_force]])
+    ref = np.array([curve.calcValue(float(a)) for a in x])
+    ours = mc.millard_passive_force_length(params, x)
+    assert np.abs(ours - ref).max() < 1e-12 and _relative(ours, ref) < 1e-9
+
+
+def test_millard_curve_shapes():
+    v = np.linspace(-1.5, 1.5, 30001)
+    for p in FV_CURVES:
+        fv = mc.millard_force_velocity(p, v)
+        assert mc.millard_force_velocity(p, np.array([0.0]))[0] == pytest.approx(1.0, abs=1e-14)
+        assert mc.millard_force_velocity(p, np.array([-1.0, 1.0])) == pytest.approx(
+            [0.0, p.max_eccentric_velocity_force_multiplier], abs=1e-14)
+        assert np.all(np.diff(fv[(v >= -1) & (v <= 1)]) > 0) and np.all(np.diff(fv) >= -1e-15)
+    x = np.linspace(0.5, 2.0, 15001)
+    for p in FPE_CURVES:
+        f = mc.millard_passive_force_length(p, x)
+        e0, e1 = p.strain_at_zero_force, p.strain_at_one_norm_force
+        assert np.all(f[x <= 1 + e0] == 0) and np.all(np.diff(f[x > 1 + e0]) > 0)
+        assert mc.millard_passive_force_length(p, np.array([1 + e1]))[0] == pytest.approx(1.0, abs=1e-14)
+    with pytest.raises(InputError, match="all three or none"):
+        mc.FiberForceLength(0.0, 0.7, 0.2, None, None).in_use()
+
+
+MILLARD_MUSCLES = [f"{n}_r" for n in ("bflh", "recfem", "vasint", "gasmed", "soleus", "tibant", "glmax2", "iliacus", "addlong")]
+
+
+@pytest.mark.opensim
+def test_millard_curves_equal_opensims_rigid_tendon_muscles(tmp_path):
+    """LaiUhlrich2022's Millard muscles with OpenSim's rigid tendon, soleus given a force-velocity
+    curve of its own (slopes at vmax 0.1 and 0.05, which OpenSim's rigid-tendon muscle sets to 0),
+    rectus femoris a passive curve with all its optional parameters and a vmax of 6: OpenSim prints
+    the model, both read it. At random postures and joint speeds OpenSim's muscle's normalised fibre
+    velocity and length give our f_V and f_PE equal to its multipliers, and along a grid our curves
+    equal the curves the muscle holds."""
+    osim = opensim_or_skip()
+    m = osim.Model(str(bundled_osim("LaiUhlrich2022")))
+    muscles = m.getMuscles()
+
+    def millard(name):
+        return osim.Millard2012EquilibriumMuscle.safeDownCast(muscles.get(name))
+
+    for n in MILLARD_MUSCLES:
+        millard(n).set_ignore_tendon_compliance(True)
+    millard("soleus_r").setForceVelocityCurve(_osim_fv(osim, FV_CURVES[1]))
+    millard("recfem_r").setFiberForceLengthCurve(_osim_fpe(osim, FPE_CURVES[2]))
+    millard("recfem_r").setMaxContractionVelocity(6.0)
+    path = tmp_path / "lai_rigid.osim"
+    m.printToXML(str(path))
+    model = explorer.read_osim(path)
+    assert model.muscle("recfem_r").parameter("max_contraction_velocity") == 6.0
+    assert model.muscle("soleus_r").parameter("ForceVelocityCurve.concentric_slope_at_vmax") == 0.1
+
+    m = osim.Model(str(path))
+    state = m.initSystem()
+    muscles = m.getMuscles()
+    assert millard("soleus_r").getForceVelocityCurve().getConcentricSlopeAtVmax() == 0.0  # OpenSim's quirk
+    cs = m.getCoordinateSet()
+    rng = np.random.default_rng(4)
+    v, fv, ln, fpe, speed, norm_speed = (np.empty((0, len(MILLARD_MUSCLES))) for _ in range(6))
+    for _ in range(40):
+        values = {"hip_flexion_r": rng.uniform(-0.3, 2.0), "knee_angle_r": rng.uniform(0, 2.2),
+                  "ankle_angle_r": rng.uniform(-0.6, 0.6)}
+        speeds = {c: rng.uniform(-25, 25) for c in values}
+        for c in values:
+            cs.get(c).setValue(state, values[c], False)
+            cs.get(c).setSpeedValue(state, speeds[c])
+        cs.get("knee_angle_r_beta").setValue(state, values["knee_angle_r"], False)
+        cs.get("knee_angle_r_beta").setSpeedValue(state, speeds["knee_angle_r"])
+        m.realizeVelocity(state)
+        row = [[f(millard(n)) for n in MILLARD_MUSCLES] for f in (
+            lambda x: x.getNormalizedFiberVelocity(state), lambda x: x.getForceVelocityMultiplier(state),
+            lambda x: x.getNormalizedFiberLength(state), lambda x: x.getPassiveForceMultiplier(state),
+            lambda x: x.getFiberVelocity(state), lambda x: x.getNormalizedFiberVelocity(state))]
+        v, fv, ln, fpe, speed, norm_speed = (np.vstack([a, r]) for a, r in zip((v, fv, ln, fpe, speed, norm_speed), row))
+    assert np.abs(v).max() > 1.2 and np.sum(np.abs(v) < 1) > 100 and np.sum(fpe > 0) > 30
+    assert np.abs(mc.normalized_fibre_velocity(model, MILLARD_MUSCLES, speed) - norm_speed).max() < 1e-14
+    ours_fv = mc.force_velocity(model, MILLARD_MUSCLES, v)
+    ours_fpe = mc.passive_force_length(model, MILLARD_MUSCLES, ln)
+    assert np.abs(ours_fv - fv).max() < 1e-12 and _relative(ours_fv, fv) < 1e-9
+    assert np.abs(ours_fpe - fpe).max() < 1e-12 and _relative(ours_fpe, fpe) < 1e-9
+
+    grid_v, grid_l = np.linspace(-1.6, 1.6, 641), np.linspace(0.3, 2.2, 381)
+    for j, n in enumerate(MILLARD_MUSCLES):
+        ref_fv = np.array([millard(n).getForceVelocityCurve().calcValue(float(x)) for x in grid_v])
+        ref_fpe = np.array([millard(n).getFiberForceLengthCurve().calcValue(float(x)) for x in grid_l])
+        ours_fv = mc.force_velocity(model, [n], grid_v[:, None])[:, 0]
+        ours_fpe = mc.passive_force_length(model, [n], grid_l[:, None])[:, 0]
+        assert np.abs(ours_fv - ref_fv).max() < 1e-12 and _relative(ours_fv, ref_fv) < 1e-9
+        assert np.abs(ours_fpe - ref_fpe).max() < 1e-12 and _relative(ours_fpe, ref_fpe) < 1e-9
