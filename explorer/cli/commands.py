@@ -1,5 +1,5 @@
 """Command line: `python -m explorer serve | evaluate | grid | trial | compare-trials | compare | search | check3d | explain
-| bench | session | report`.
+| bench | session | report | contributions`.
 
 Bad input (a missing or malformed file, an unknown model, a NaN or non-numeric angle) ends with a
 one-line error on stderr and exit status 2, never a traceback.
@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from explorer.cli.arguments import _check_folder, _Parser, load_model  # noqa: F401 (_Parser: where it was)
+from explorer.cli.contribution_commands import cmd_contributions
 from explorer.cli.generic import cmd_report, evaluate_generic, generic_for, generic_json, print_generic_table
 from explorer.cli.parser import build_parser
 from explorer.cli.session import cmd_session
@@ -239,7 +240,7 @@ def cmd_bench(args) -> None:
 
 COMMANDS = {"report": cmd_report, "evaluate": cmd_evaluate, "grid": cmd_grid, "trial": cmd_trial, "compare-trials": cmd_compare_trials,
             "compare": cmd_compare, "search": cmd_search, "check3d": cmd_check3d, "explain": cmd_explain,
-            "bench": cmd_bench, "session": cmd_session}
+            "bench": cmd_bench, "session": cmd_session, "contributions": cmd_contributions}
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -6,6 +6,7 @@ import argparse
 from pathlib import Path
 
 from explorer.cli.arguments import _add_model_options, _add_strength_option, _angle, _Parser, _positive
+from explorer.cli.contribution_commands import add_parser as add_contributions_parser
 from explorer.cli.generic import add_generic_option, add_report_parser
 from explorer.cli.session import add_parser as add_session_parser
 
@@ -92,6 +93,8 @@ def build_parser() -> argparse.ArgumentParser:
     ex.add_argument("--latex", action="store_true", help="LaTeX (amsmath) instead of Markdown")
     ex.add_argument("--digits", type=int, choices=range(2, 10), default=4, metavar="2..9", help="significant figures (default 4)")
     _add_model_options(ex)
+
+    add_contributions_parser(sub)
 
     sub.add_parser("serve", add_help=False, help="the explorer in the browser (explorer serve --help for its options)")
     add_session_parser(sub)
