@@ -4,7 +4,8 @@ Static optimization's fibre force is F = a F_max f_L(l~) f_V(v~) cos(alpha) + F_
 f_L is capacity's (`capacity.fibre_state`). Here, batched over (N, M) arrays:
 
 - `force_velocity`: f_V at the normalised fibre velocity v~ = v / (max_contraction_velocity x
-  optimal_fiber_length) (dimensionless, positive = lengthening), at full activation.
+  optimal_fiber_length) (dimensionless, positive = lengthening), at full activation (Thelen's at
+  another activation on request: OpenSim's Thelen f_V depends on it).
 - `passive_force_length`: f_PE at the normalised fibre length l~ = l / optimal_fiber_length.
 - `normalized_fibre_velocity`: v~ from fibre velocities in m/s.
 
@@ -16,7 +17,8 @@ Thelen2003Muscle (Thelen 2003, eqs 3, 6, 7, as OpenSim's Thelen2003Muscle.cpp ha
     v~ = (fv - 1) / (1 + fv / Af)                                  for 0 < fv <= 1,
     v~ = (fv - 1) (Flen - 1) / ((2 + 2 / Af) (Flen - fv))          for 1 < fv < t Flen,
   extended linearly beyond both ends with the end slopes (t = fv_linear_extrap_threshold, 0.95);
-  OpenSim inverts it by Newton (calcfvInv) and clamps fv at 0. Solved here in closed form.
+  OpenSim inverts it by Newton (calcfvInv) and clamps fv at 0. Solved here in closed form. At
+  activation a, v~ is (0.25 + 0.75 a) times the above.
 Millard2012EquilibriumMuscle: its ForceVelocityCurve and FiberForceLengthCurve, quintic Bezier
   SmoothSegmentedFunctions (SmoothSegmentedFunctionFactory::createFiberForceVelocityCurve and
   createFiberForceLengthCurve), extended linearly outside their x range with their end slopes.
@@ -221,12 +223,22 @@ def _by_curve(ms: list[Muscle], x: np.ndarray, curve_of, evaluate) -> np.ndarray
     return out
 
 
-def force_velocity(model: Model, muscles: list[str], normalized_velocity: np.ndarray) -> np.ndarray:
-    """(N, M) force-velocity multiplier f_V (dimensionless, 1 when isometric) of each muscle at full
-    activation, at (N, M) fibre velocities normalised by max_contraction_velocity x
-    optimal_fiber_length (positive = lengthening), as OpenSim 4.6's muscle with a rigid tendon."""
+def force_velocity(model: Model, muscles: list[str], normalized_velocity: np.ndarray,
+                   activation: float | np.ndarray = 1.0) -> np.ndarray:
+    """(N, M) force-velocity multiplier f_V (dimensionless, 1 when isometric) of each muscle at
+    (N, M) fibre velocities normalised by max_contraction_velocity x optimal_fiber_length
+    (positive = lengthening), as OpenSim 4.6's muscle with a rigid tendon, at full activation.
+    Thelen 2003's f_V also depends on activation (its vmax scales by 0.25 + 0.75 a, so
+    f_V(v~; a) = f_V(v~ / (0.25 + 0.75 a); 1)): `activation` (broadcast to (N, M), clamped to
+    [minimum_activation, 1] as OpenSim does) gives it; Millard 2012's does not depend on it."""
     ms = _muscles(model, muscles, "force-velocity")
-    return _by_curve(ms, normalized_velocity,
+    v = np.asarray(normalized_velocity, float)
+    if not np.all(np.asarray(activation) == 1.0):
+        thelen = np.array([m.kind == THELEN for m in ms])
+        a_min = np.array([m.parameter("minimum_activation", 0.01) if m.kind == THELEN else 0.0 for m in ms])
+        a = np.clip(np.broadcast_to(np.asarray(activation, float), v.shape), a_min, 1.0)
+        v = np.where(thelen, v / (0.25 + 0.75 * a), v)
+    return _by_curve(ms, v,
                      lambda m: _thelen_fv_parameters(m) if m.kind == THELEN else _millard_fv_parameters(m),
                      lambda kind, p, v: thelen_force_velocity(*p, v) if kind == THELEN else millard_force_velocity(p, v))
 

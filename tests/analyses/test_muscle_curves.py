@@ -109,30 +109,46 @@ def test_thelen_curves_equal_opensims_muscle(gait2354):
 
 
 @pytest.mark.opensim
-def test_thelen_force_velocity_equals_opensims_at_a_given_velocity(gait2354):
-    """Thelen2003Muscle::calcActiveFiberForceAlongTendon(a = 1, l, v) = F_max f_L f_V cos(alpha),
+@pytest.mark.parametrize("activation", [1.0, 0.5, 0.05, 0.004])
+def test_thelen_force_velocity_equals_opensims_at_a_given_velocity(gait2354, activation):
+    """Thelen2003Muscle::calcActiveFiberForceAlongTendon(a, l, v) = F_max a f_L f_V cos(alpha),
     f_V by OpenSim's Newton inverse (calcfvInv, to 1e-6 in velocity), clamped at 0; from v~ = -1.5
-    (past vmax) to 3 (past the linear extrapolation's start)."""
+    (past vmax) to 3 (past the linear extrapolation's start). OpenSim's f_V depends on activation
+    (vmax scaled by 0.25 + 0.75 a; a clamped to minimum_activation 0.01, as 0.004 is)."""
     osim = opensim_or_skip()
     m = osim.Model(str(bundled_osim("gait2354")))
     m.initSystem()
     v = np.linspace(-1.5, 3.0, 181)
+    a = max(activation, 0.01)
     worst = 0.0
     for name in THELEN_MUSCLES:
         mus = osim.Thelen2003Muscle.safeDownCast(m.getMuscles().get(name))
+        assert mus.getMinimumActivation() == 0.01
         ours_m = gait2354.muscle(name)
         l_opt, v_max = mus.getOptimalFiberLength(), mus.getMaxContractionVelocity() * mus.getOptimalFiberLength()
         for ln in (0.7, 1.0, 1.25):
             fibre = ln * l_opt
             alpha = mus.getPennationModel().calcPennationAngle(fibre)
             f_l = np.exp(-((ln - 1) ** 2) / ours_m.k_shape_active)
-            ref = np.array([mus.calcActiveFiberForceAlongTendon(1.0, fibre, float(x) * v_max) for x in v])
-            ref /= mus.getMaxIsometricForce() * f_l * np.cos(alpha)
-            ours = mc.force_velocity(gait2354, [name], v[:, None])[:, 0]
-            assert np.all(ours[v <= -1] == 0) and np.all(np.abs(ref[v <= -1]) < 1e-12)
-            worst = max(worst, np.max(np.abs(ours - ref)[v > -1] / ref[v > -1]))
+            ref = np.array([mus.calcActiveFiberForceAlongTendon(activation, fibre, float(x) * v_max) for x in v])
+            ref /= mus.getMaxIsometricForce() * a * f_l * np.cos(alpha)
+            ours = mc.force_velocity(gait2354, [name], v[:, None], activation)[:, 0]
+            stopped = v <= -(0.25 + 0.75 * a)
+            assert np.all(ours[stopped] == 0) and np.all(np.abs(ref[stopped]) < 1e-12) and np.all(ref[~stopped] > 0)
+            worst = max(worst, np.max(np.abs(ours - ref)[~stopped] / ref[~stopped]))
     assert worst < 1e-9
 
+
+def test_force_velocity_and_activation(gait2354):
+    """Thelen's f_V at activation a is its f_V at a = 1 at v~ / (0.25 + 0.75 a), per element;
+    Millard's does not depend on activation."""
+    v = np.linspace(-1.2, 2.0, 33)[:, None].repeat(2, axis=1)
+    a = np.linspace(0.0, 1.0, 33)[:, None] * np.array([1.0, 0.5])
+    got = mc.force_velocity(gait2354, ["soleus_r", "rect_fem_r"], v, a)
+    want = mc.force_velocity(gait2354, ["soleus_r", "rect_fem_r"], v / (0.25 + 0.75 * np.maximum(a, 0.01)))
+    assert np.array_equal(got, want) and not np.allclose(got, mc.force_velocity(gait2354, ["soleus_r", "rect_fem_r"], v))
+    lai = explorer.load_model("LaiUhlrich2022")
+    assert np.array_equal(mc.force_velocity(lai, ["soleus_r"], v[:, :1], 0.2), mc.force_velocity(lai, ["soleus_r"], v[:, :1]))
 
 FV_CURVES = [mc.ForceVelocity(), mc.ForceVelocity(0.1, 0.3, 4.0, 0.05, 0.2, 1.6, 0.3, 0.5),
              mc.ForceVelocity(0.0, 0.15, 8.0, 0.0, 0.1, 1.8, 1.0, 0.0)]
