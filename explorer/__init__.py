@@ -5,6 +5,7 @@
     model = explorer.load_model()                      # bundled gait2354, "gait2392", "LaiUhlrich2022", or an .osim path
     res = explorer.evaluate(model, [[0, 90, -90, 0]])  # theta1, theta2, theta3, pelvic tilt (deg)
     res.support, res.progression                       # (N, muscles) m s^-2 N^-1
+    mc = explorer.muscle_contributions(model, "STS1.mot")  # what each muscle did along a recording
 """
 
 from explorer.dynamics.compiled_model import CompiledModel, compiled_model
@@ -16,12 +17,15 @@ from explorer.osim.loading import load_model
 from explorer.osim.model import Model
 from explorer.osim.reader import read_osim
 from explorer.paths.geometry import PathGeometry, path_geometry
+from explorer.trials.contribution_report import frame_table as contributions_table
+from explorer.trials.muscle_contributions import MuscleContributions, muscle_contributions
 
 __all__ = [
     "InputError", "ModelError", "Model", "CompiledModel", "compiled_model", "Options", "Result", "evaluate",
     "evaluate_batches", "load_model", "read_osim",
     "momentum_transfer_grid", "right_side_muscles", "opensim_angles", "sagittal_angles",
     "INITIAL_POSTURE", "OPENSIM_COLUMNS", "POSTURE_COLUMNS", "PathGeometry", "path_geometry",
+    "muscle_contributions", "MuscleContributions", "contributions_table",
 ]
 
 

@@ -24,6 +24,8 @@ import numpy as np
 from explorer.errors import InputError
 
 DEFAULT_SOLVER = "daqp"
+# Tighter than DAQP's default primal tolerance (1e-6), so that no activation leaves [0, 1] by more than 1e-9.
+SOLVER_OPTIONS = {"daqp": {"primal_tol": 1e-10}}
 RESERVE_SCALE_NM = 1.0  # N m per unit of reserve "activation": a strongly penalised actuator
 # Reserves are bounded only to keep the problem bounded for solvers that ask for it.
 _RESERVE_BOUND = 1e7
@@ -58,7 +60,8 @@ def solve_frame_qp(arms, f_act, f_pas, torque, sides=1.0, reserve_scale=RESERVE_
 
     a_eq, b_eq, lb, ub = _problem(arms, f_act, f_pas, torque, sides, reserve_scale)
     n = a_eq.shape[1]
-    x = qpsolvers.solve_qp(2.0 * np.eye(n), np.zeros(n), A=a_eq, b=b_eq, lb=lb, ub=ub, solver=solver)
+    x = qpsolvers.solve_qp(2.0 * np.eye(n), np.zeros(n), A=a_eq, b=b_eq, lb=lb, ub=ub, solver=solver,
+                           **SOLVER_OPTIONS.get(solver, {}))
     return None if x is None or not np.all(np.isfinite(x)) else np.asarray(x, float)
 
 

@@ -35,7 +35,7 @@ from explorer.dynamics.posture import POSTURE_COLUMNS
 from explorer.errors import InputError
 from explorer.osim.model import Model
 from explorer.trials import phases
-from explorer.trials.trial import Trial, repetitions
+from explorer.trials.trial import Trial, load_trial, repetitions
 
 # Too few frames, or too few per second, to differentiate twice after a 6 Hz filter.
 MIN_FRAMES = 10
@@ -116,17 +116,22 @@ def feet_only_frames(trial: Trial, reps: phases.Repetitions) -> tuple[np.ndarray
 
 
 def muscle_forces_at_full_activation(model: Model, res: Result, time: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(T, M) F_act = F_max f_L f_V cos(alpha) and F_pas = F_max f_PE cos(alpha) (N), rigid tendon, the fibre
-    velocity from the fibre length's rate."""
+    """(T, M) F_act = F_max f_L f_V cos(alpha) and F_pas = F_max (f_PE + beta v~) cos(alpha) (N), rigid tendon, the
+    fibre velocity from the fibre length's rate. As OpenSim's StaticOptimization: the active force is full
+    activation's (Thelen's force-velocity, which depends on activation, at a = 1), scaled by a; beta is a
+    Millard muscle's fiber_damping (0 for Thelen's)."""
+    from explorer.analyses.capacity import MILLARD
+
     fs = fibre_state(model, res.muscles, res.lengths)
     ms = [model.muscle(m) for m in res.muscles]
     f_max = np.array([m.max_isometric_force for m in ms])
     v_max = np.array([m.parameter("max_contraction_velocity", 10.0) * m.optimal_fiber_length for m in ms])
     velocity = np.gradient(fs.length, time, axis=0) / v_max
+    damping = np.array([m.parameter("fiber_damping", 0.0) if m.kind == MILLARD else 0.0 for m in ms])
     cos = np.cos(fs.pennation)
     f_v = force_velocity(model, res.muscles, velocity)
     f_pe = passive_force_length(model, res.muscles, fs.normalized)
-    return f_max * fs.active_force_length * f_v * cos, f_max * f_pe * cos
+    return f_max * fs.active_force_length * f_v * cos, f_max * (f_pe + damping * velocity) * cos
 
 
 def _chain(model, res, time, smooth, qdot4, qddot4, computed, sides, exponent, solver, file_forces):
@@ -151,12 +156,20 @@ def _chain(model, res, time, smooth, qdot4, qddot4, computed, sides, exponent, s
     return Chain(res, names, np.radians(smooth[:, free]), qd, qdd, tau, actuated, floor, opt, forces, reserves, c)
 
 
-def muscle_contributions(model: Model, trial: Trial, options: Options | None = None, exponent: float = 2.0,
+def muscle_contributions(model: Model, trial: Trial | str | Path, options: Options | None = None, exponent: float = 2.0,
                          forces: str | Path | None = None, solver: str = so.DEFAULT_SOLVER) -> MuscleContributions:
     """Forces, activations and contributions of every right-side muscle of `model` along `trial` (see the module
     docstring). `options`: pivot and bilateral posture (both legs sharing the torques); the welded-foot chain
     is computed beside the pivot chain whatever `options.welded_foot` says. `forces`: an OpenSim force file
-    (StaticOptimization's *_force.sto, CMC's *_Actuation_force.sto) used in place of static optimization."""
+    (StaticOptimization's *_force.sto, CMC's *_Actuation_force.sto) used in place of static optimization.
+    `trial`: a Trial, or a recording's path (read with the model's coordinates and signs).
+
+        mc = explorer.muscle_contributions(explorer.load_model(), "STS1.mot")
+        mc.pivot.forces, mc.pivot.contributions.muscles   # (T, M) N, (T, 2, M) m s^-2
+        explorer.contributions_table(mc)                  # pandas, one row per frame and muscle
+    """
+    if not isinstance(trial, Trial):
+        trial = load_trial(trial, model=model)
     opts = options or Options()
     check_sampling(trial.time, trial.name)
     smooth, qdot, qddot = joint_motion(trial.time, trial.postures)
