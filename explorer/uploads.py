@@ -140,6 +140,12 @@ def _stance_job(path: str, time):
     return trial.right_foot_stance(path, time)
 
 
+def _forces_job(path: str):
+    from explorer.trials import force_file
+
+    return force_file.read_force_file(path)
+
+
 def _session_job(path: str):
     """In the child: the OpenCap session .zip at `path` (checked and extracted by read_session, which removes
     what it extracted), its model evaluated once."""
@@ -194,6 +200,13 @@ def read_trial_upload(name: str, data: bytes, model=None, *, max_bytes: int = MA
     if model is not None and model.osim_bytes is not None:
         model = replace(model, osim_bytes=None)  # the child needs the model, not its file's bytes too
     return run_reader(_trial_job, name, data, seconds, InputError, model)
+
+
+def read_forces_upload(name: str, data: bytes, *, max_bytes: int = MAX_BYTES, seconds: float = SECONDS):
+    """An uploaded OpenSim force file (.sto/.mot/.csv: StaticOptimization's, CMC's), read like a trial upload:
+    an explorer.trials.force_file.ForceFile."""
+    name = _checked(name, data, max_bytes, (".sto", ".mot", ".csv"))
+    return run_reader(_forces_job, name, data, seconds, InputError)
 
 
 def read_session_upload(name: str, data: bytes, *, max_bytes: int = SESSION_MAX_BYTES, seconds: float = SESSION_SECONDS,

@@ -35,12 +35,19 @@ class Quantity:
         return self.key.replace("_", " ")
 
     @property
+    def trial(self) -> bool:
+        """What a muscle did along a recorded trial (TRIAL_QUANTITIES), not a posture's quantity."""
+        return self.key in ("support_contribution", "progression_contribution", "muscle_force")
+
+    @property
     def capacity(self) -> bool:
         """Needs the model and a strength what-if (the core's capacity), not the result alone."""
         return self.key.endswith("_capacity")
 
     def of(self, result, model=None, strength: dict[str, float] | None = None) -> np.ndarray:
         """(N, M) this quantity in core units at every posture of `result`."""
+        if self.trial:
+            raise InputError(f"{self.label} is a recorded trial's (explorer.muscle_contributions), not a posture's")
         if self.capacity:
             if model is None:
                 raise InputError(f"{self.label} needs the model")
@@ -76,3 +83,40 @@ def lookup(name: str) -> Quantity:
     if q is None:
         raise InputError(f"quantity {name!r}: use one of {', '.join(BY_NAME)}")
     return q
+
+
+# Colourings of a recorded trial's frame: what each muscle did (explorer.muscle_contributions), not what the
+# posture alone gives; read from a MuscleContributions at a frame (`trial_values`), never from a Result.
+TRIAL_QUANTITIES: dict[str, Quantity] = {
+    q.label: q
+    for q in (
+        Quantity("support_contribution", "Support contribution (trial)", CAPACITY_UNIT, 1.0),
+        Quantity("progression_contribution", "Progression contribution (trial)", CAPACITY_UNIT, 1.0),
+        Quantity("muscle_force", "Muscle force (trial)", "kN", 1e-3),
+    )
+}
+
+
+def any_quantity(label: str) -> Quantity:
+    """A posture's quantity (QUANTITIES) or a trial's (TRIAL_QUANTITIES), by label."""
+    q = QUANTITIES.get(label) or TRIAL_QUANTITIES.get(label)
+    if q is None:
+        raise InputError(f"quantity {label!r}: use one of {', '.join([*QUANTITIES, *TRIAL_QUANTITIES])}")
+    return q
+
+
+def grid_quantity(q: Quantity) -> Quantity:
+    """The posture quantity a grid view (heatmap, Figure 3) shows for `q`: itself, or for a trial's, the potential
+    its force multiplies (the support potential for a muscle's force)."""
+    if not q.trial:
+        return q
+    return QUANTITIES["Progression potential" if q.key == "progression_contribution" else "Support potential"]
+
+
+def trial_values(q: Quantity, contributions, welded_foot: bool = False) -> np.ndarray:
+    """(T, M) a TRIAL_QUANTITIES quantity at every frame of a MuscleContributions (core units: m s^-2, N), of the
+    welded-foot chain or the pivot chain; NaN where not computed."""
+    chain = contributions.welded if welded_foot else contributions.pivot
+    if q.key == "muscle_force":
+        return chain.forces
+    return chain.contributions.muscles[:, 1 if q.key == "support_contribution" else 0]

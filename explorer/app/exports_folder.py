@@ -20,6 +20,8 @@ _EXPORT = re.compile(r"^[A-Za-z0-9]+(?:_[A-Za-z0-9]+)*?(?:_t0[+-]\d+)?_t1[+-]\d+
                      r"\.(?:%s)$" % "|".join(EXTENSIONS))
 _MOVIE = re.compile(r"^[A-Za-z0-9_+\-]+_(?:%s)\.(?:%s)$" % ("|".join(q.key for q in QUANTITIES.values()),
                                                                "|".join(MOVIES)))
+# a trial's contributions (chart and table): named after the trial
+_TRIAL_FIGURE = re.compile(r"^[A-Za-z0-9_+\-]+_contributions\.(?:%s)$" % "|".join(EXTENSIONS))
 _lock = threading.Lock()
 
 
@@ -43,8 +45,15 @@ def trial_export_name(trial: str, quantity_key: str, ext: str) -> str:
     return f"{re.sub(r'[^A-Za-z0-9_+-]', '_', f'{trial}_{quantity_key}')[:150]}.{ext}"
 
 
+def trial_figure_name(trial: str, what: str, ext: str) -> str:
+    """`trial`_`what`.`ext` for a trial's figure or table (what: "contributions")."""
+    if ext not in EXTENSIONS or what != "contributions":
+        raise ValueError(f"export name: {what!r} / extension {ext!r}")
+    return f"{re.sub(r'[^A-Za-z0-9_+-]', '_', trial)[:150]}_{what}.{ext}"
+
+
 def is_export(name: str) -> bool:
-    return bool(_EXPORT.match(name) or _MOVIE.match(name))
+    return bool(_EXPORT.match(name) or _MOVIE.match(name) or _TRIAL_FIGURE.match(name))
 
 
 def save(folder: Path, name: str, data: bytes, max_files: int = MAX_FILES, max_bytes: int = MAX_BYTES) -> Path:

@@ -1,19 +1,14 @@
 """One browser tab's state: the single source of truth of what the tab shows, and its only notifier.
 
-Everything a tab shows follows from these fields: the posture (theta1..3, pelvic tilt) and theta0,
-the options (contact, bilateral), the model, the quantity the muscles are coloured by, the selected
-muscle, the strength what-if, the trial and its frame, and two display choices (sum groups,
-presentation look). Panels change them only through the methods below and listen to named changes:
+Everything a tab shows follows from these fields: the posture (theta1..3, pelvic tilt) and theta0, the options,
+the model, the colouring quantity, the selected muscle, the strength what-if, the trial and its frame (and what
+each muscle did along it: state_contributions), and two display choices. Panels change them only through the
+methods below and listen to named changes: "view" (a new `View`: the scene, live text), "posture" (set by the
+state itself: the sliders), "model", "options", "grid", "trial", "frame", "strength", "quantity", "selected",
+"display", "contributions"; state_teaching's.
 
-    "view"      a new `View` (posture evaluated, muscle values and colour limit): the scene, live text
-    "posture"   the posture was set by the state itself (preset, trial frame, search result): the sliders
-    "model", "options", "grid", "trial", "frame", "strength", "quantity", "selected", "display"; state_teaching's
-
-The update path is built for many tabs on one small server: a burst of slider moves computes only the
-newest pending posture (latest wins); at most one computation per tab runs at a time, on the runner
-the server gives (a shared thread pool), and no lock is held while listeners draw. No viser here: the
-state is tested with no browser.
-"""
+Many tabs on one small server: a burst of slider moves computes only the newest pending posture (latest wins),
+one computation per tab at a time on the server's shared pool, no lock held while listeners draw. No viser here."""
 
 from __future__ import annotations
 
@@ -27,16 +22,16 @@ import numpy as np
 
 import explorer
 from explorer.analyses.groups import GROUPS, model_muscle
-from explorer.analyses.quantities import QUANTITIES, Quantity
+from explorer.analyses.quantities import QUANTITIES, Quantity, any_quantity
+from explorer.app.state_contributions import TrialContributions
 from explorer.app.state_session import SessionMixin
 from explorer.app.state_teaching import TeachingMixin
 from explorer.figures.colors import symmetric_limit
 
 log = logging.getLogger("explorer.app")
 
-# Presets: theta1, theta2, theta3, pelvic tilt (deg). The initial posture is the paper's; the other two are
-# illustrative choices by this GUI (the paper only gives the pelvic tilts: ~15 deg anterior for young
-# adults, ~30 deg anterior for knee-OA patients, and a slightly more posterior foot for KOA).
+# Presets: theta1..3, pelvic tilt (deg). The paper's initial posture; the other two are this GUI's illustrations
+# (the paper gives only the tilts: ~15 deg anterior for young adults, ~30 for knee OA, a more posterior KOA foot).
 PRESETS = {
     "Initial (paper)": (0.0, 90.0, -90.0, 0.0),
     "Young adult": (-15.0, 95.0, -115.0, -15.0),
@@ -45,7 +40,7 @@ PRESETS = {
 DEFAULT = PRESETS["Initial (paper)"]
 DEFAULT_QUANTITY = "Support potential"
 EVENTS = ("view", "posture", "model", "options", "grid", "trial", "frame", "strength", "quantity", "selected",
-          "display", "lesson", "caption", "hidden", "session", "draft", "camera")
+          "display", "lesson", "caption", "hidden", "session", "draft", "camera", "contributions")
 
 
 @dataclass(frozen=True)
@@ -97,6 +92,7 @@ class TabState(TeachingMixin, SessionMixin):
         self._done = None
         self._res = None
         self._trial_res = (None, None)
+        self.contributions = TrialContributions(self)  # what each muscle did along the trial, once computed
         self.muscles = list(self._evaluate(self.cache, self.options, self.theta0, self.posture).muscles)
         self.selected = default_muscle(self.muscles)
         self._done = self._inputs()
@@ -161,8 +157,9 @@ class TabState(TeachingMixin, SessionMixin):
         self._request()
 
     def set_quantity(self, label: str):
-        if label not in QUANTITIES:
-            raise explorer.InputError(f"quantity {label!r}: use one of {', '.join(QUANTITIES)}")
+        """A posture's quantity, or a trial's (its contributions computed first, in the background, if need be)."""
+        if any_quantity(label).trial and self.contributions.current() is None:
+            self.contributions.start()
         self.quantity = label
         self._notify("quantity", label)
         self._request()
@@ -243,7 +240,9 @@ class TabState(TeachingMixin, SessionMixin):
     def _inputs(self):
         """Everything the view depends on (objects compare by identity)."""
         st = tuple(sorted(self.strength.items())) if self.strength else None
-        return (self.cache, self.options, self.theta0, self.posture, self.quantity, self.selected, st, self.grid, self.hidden)
+        trial = (self.frame, id(self.contributions.current())) if QUANTITIES.get(self.quantity) is None else None
+        return (self.cache, self.options, self.theta0, self.posture, self.quantity, self.selected, st, self.grid, self.hidden,
+                trial)
 
     def _request(self):
         with self._lock:
@@ -274,14 +273,16 @@ class TabState(TeachingMixin, SessionMixin):
             self._run(self._drain)
 
     def _compute(self, inputs) -> View:
-        cache, options, theta0, posture, quantity, selected, strength, grid, hidden = inputs
+        cache, options, theta0, posture, quantity, selected, strength, grid, hidden, trial = inputs
         res = self._evaluate(cache, options, theta0, posture)
-        q = QUANTITIES[quantity]
+        q = any_quantity(quantity)
         strength = dict(strength) if strength else None
-        values = q.of(res, cache.model, strength)[0]
-        if grid is not None and q.key in grid.limits:
-            limit = grid.limits[q.key]  # fixed per model and options (capacities: at nominal strength)
+        if q.trial:  # the trial frame's, on the trial's fixed scale
+            values, limit = self.contributions.at(q, trial[0])
+        elif grid is not None and q.key in grid.limits:
+            values, limit = q.of(res, cache.model, strength)[0], grid.limits[q.key]  # fixed per model and options
         else:
+            values = q.of(res, cache.model, strength)[0]
             limit = symmetric_limit(values, 100.0)
         return View(res, values, limit, q, selected, strength, grid, cache.model, hidden)
 

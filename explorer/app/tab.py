@@ -16,6 +16,7 @@ from explorer.app.panels.capacity import CapacityPanel
 from explorer.app.panels.check3d import Check3DPanel
 from explorer.app.panels.classroom import ClassroomPanel
 from explorer.app.panels.colouring import ColouringPanel
+from explorer.app.panels.contributions import ContributionsPanel
 from explorer.app.panels.export import ExportPanel
 from explorer.app.panels.grid_views import GridViewsPanel
 from explorer.app.panels.how_computed import HowComputedPanel
@@ -61,7 +62,10 @@ class Tab:
         self.panels = [posture, colouring, GridViewsPanel(gui, s, r)]
         posture.add_secondary(gui)
         colouring.add_secondary(gui)
-        self.panels += [ViewPanel(gui, s, r, self.scene), TrialPanel(gui, s, r, client, trial, grf),
+        trial_panel = TrialPanel(gui, s, r, client, trial, grf)
+        with trial_panel.folder:
+            contributions = ContributionsPanel(gui, s, r, client, exports_dir)
+        self.panels += [ViewPanel(gui, s, r, self.scene), trial_panel, contributions,
                        CapacityPanel(gui, s, r, self.scene), WhatIfPanel(gui, s, r, client),
                        ModelPanel(gui, s, r, client), Check3DPanel(gui, s, r, client),
                        ExportPanel(gui, s, r, client, exports_dir, self.scene),

@@ -3,7 +3,7 @@ saves them."""
 
 from __future__ import annotations
 
-from explorer.analyses.quantities import QUANTITIES
+from explorer.analyses.quantities import QUANTITIES, grid_quantity
 from explorer.figures import charts as figures
 
 AXES = ("theta1", "theta2", "theta3", "pelvic_tilt")
@@ -20,7 +20,7 @@ def grid_for(view, cache):
 def figure(which, view, grid, heat_axes, presentation, panel=False):
     """The matplotlib figure of a grid view (also what the export panel saves); `panel`: the side panel's
     shorter heatmap (it shares the first screen with the sliders)."""
-    q, res = view.quantity, view.result
+    q, res = grid_quantity(view.quantity), view.result  # a trial's colouring: the potential it multiplies
     m = res.muscles.index(view.selected)
     title = f"{view.selected}: {q.label.lower()}"
     posture = dict(zip(AXES, res.postures[0, 1:]))

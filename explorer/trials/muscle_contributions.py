@@ -157,12 +157,12 @@ def _chain(model, res, time, smooth, qdot4, qddot4, computed, sides, exponent, s
 
 
 def muscle_contributions(model: Model, trial: Trial | str | Path, options: Options | None = None, exponent: float = 2.0,
-                         forces: str | Path | None = None, solver: str = so.DEFAULT_SOLVER) -> MuscleContributions:
+                         forces=None, solver: str = so.DEFAULT_SOLVER) -> MuscleContributions:
     """Forces, activations and contributions of every right-side muscle of `model` along `trial` (see the module
     docstring). `options`: pivot and bilateral posture (both legs sharing the torques); the welded-foot chain
     is computed beside the pivot chain whatever `options.welded_foot` says. `forces`: an OpenSim force file
-    (StaticOptimization's *_force.sto, CMC's *_Actuation_force.sto) used in place of static optimization.
-    `trial`: a Trial, or a recording's path (read with the model's coordinates and signs).
+    (StaticOptimization's *_force.sto, CMC's *_Actuation_force.sto; a path or a force_file.ForceFile) used in
+    place of static optimization. `trial`: a Trial, or a recording's path (read with the model's coordinates and signs).
 
         mc = explorer.muscle_contributions(explorer.load_model(), "STS1.mot")
         mc.pivot.forces, mc.pivot.contributions.muscles   # (T, M) N, (T, 2, M) m s^-2
@@ -182,12 +182,13 @@ def muscle_contributions(model: Model, trial: Trial | str | Path, options: Optio
     if forces is not None:
         from explorer.trials import force_file as ff
 
-        sampled = ff.forces_at(ff.match_forces(ff.read_force_file(forces), model, probe.muscles), trial.time, trial.name)
-        file_forces, source = sampled.forces, Path(forces).name
+        read = forces if isinstance(forces, ff.ForceFile) else ff.read_force_file(forces)
+        sampled = ff.forces_at(ff.match_forces(read, model, probe.muscles), trial.time, trial.name)
+        file_forces, source = sampled.forces, read.name
         computed = computed & sampled.covered
         notes += [sampled.note]
         if not computed.any():
-            raise InputError(f"{Path(forces).name}: covers none of {trial.name}'s computed frames "
+            raise InputError(f"{read.name}: covers none of {trial.name}'s computed frames "
                              f"({trial.time[0]:g} to {trial.time[-1]:g} s)")
     sides = 2.0 if opts.bilateral else 1.0
     welded = evaluate(model, smooth, options=Options(opts.pivot, opts.bilateral, True))

@@ -6,14 +6,18 @@ from functools import lru_cache
 
 import numpy as np
 
-from explorer.analyses.quantities import QUANTITIES
+from explorer.analyses.quantities import QUANTITIES, TRIAL_QUANTITIES
 from explorer.app.jobs import Quiet
 from explorer.figures import charts as figures
 
 
 def legend_text(view) -> str:
     q, lim = view.quantity, view.limit * view.quantity.scale
-    if q.capacity:
+    if q.trial:
+        scale = (f"at the trial's current frame, from what each muscle did (Trial › What each muscle did); fixed "
+                 f"scale ±{lim:.3g} {q.unit} (98th percentile over the trial's computed frames); white where a frame "
+                 f"is not computed (the chair still carries weight)")
+    elif q.capacity:
         st = view.strength
         what = ("nominal strength" if not st else
                 ", ".join(f"{k} {100 * (v - 1):+.0f}%" for k, v in st.items()).replace("-", "\u2212"))
@@ -41,7 +45,8 @@ class ColouringPanel:
         self.state = state
         self._silent = Quiet()  # the widgets' echoes of what the state set, per thread
         self._legend_key = None
-        self.quantity = gui.add_dropdown("Quantity", tuple(QUANTITIES), initial_value=state.quantity)
+        self.quantity = gui.add_dropdown("Quantity", (*QUANTITIES, *TRIAL_QUANTITIES),
+                                        initial_value=state.quantity)
         self.quantity.on_update(lambda _: self._silent or report.guard("Quantity", state.set_quantity,
                                                                         self.quantity.value))
         self.muscle = gui.add_dropdown("Muscle (type to search)", tuple(state.muscles), initial_value=state.selected)

@@ -64,7 +64,7 @@ class TrialPanel:
         self.play_stats = (0, 0.0)
         self._silent = Quiet()  # the widgets' echoes of what the state set, per thread
         self._dragging = False
-        with gui.add_folder("Trial", expand_by_default=False):
+        with gui.add_folder("Trial", expand_by_default=False) as self.folder:  # "What each muscle did" sits in it
             self.info = gui.add_markdown("")
             self.session_note = gui.add_markdown("")
             self.session_pick = gui.add_dropdown("Session trial", ("-",), initial_value="-", visible=False)
