@@ -28,6 +28,8 @@ def add_parser(sub) -> argparse.ArgumentParser:
                     "and TRIAL among its trials")
     cc.add_argument("--forces", type=Path, metavar="F.sto", help="an OpenSim force file (StaticOptimization's "
                     "*_force.sto, CMC's *_Actuation_force.sto) used instead of static optimization")
+    cc.add_argument("--grf", type=Path, metavar="GRF.mot", help="ground reaction forces: a trial that is not a "
+                    "sit-to-stand is computed on its right-foot stance frames")
     cc.add_argument("--exponent", type=_positive(float, "an exponent"), default=2.0, metavar="P",
                     help="static optimization minimises the sum of activations^P (default 2)")
     cc.add_argument("--json", action="store_true", help="print the whole result as JSON")
@@ -46,9 +48,9 @@ def _trial_and_model(args):
 
     if args.session is None:
         model = load_model(args.model)
-        return tr.load_trial(args.trial, model=model), model
-    if args.model is not None:
-        raise InputError("contributions: give --model or --session, not both (a session brings its own model)")
+        return tr.load_trial(args.trial, args.grf, model=model), model
+    if args.model is not None or args.grf is not None:
+        raise InputError("contributions: --session brings its own model and trials: no --model or --grf with it")
     from explorer.trials.session import read_session
 
     s = read_session(args.session)
@@ -101,12 +103,18 @@ def cmd_contributions(args) -> None:
 def _chart_names(mc, wanted) -> list[str]:
     from explorer.analyses.groups import groups_for, model_muscle
 
+    import difflib
+
     groups, out = groups_for(mc.muscles), []
+    others = ("gravity", "velocity", "floor")
     for name in wanted:
-        own = name if name in groups or name in ("gravity", "velocity", "floor") else model_muscle(name, mc.muscles)
+        own = name if name in groups or name in others else (model_muscle(name, mc.muscles)
+                                                             or model_muscle(f"{name}_r", mc.muscles))
         if own is None:
+            near = difflib.get_close_matches(name, [*mc.muscles, *groups, *others], n=3, cutoff=0.5)
+            hint = f" (nearest: {', '.join(near)})" if near else ""
             raise InputError(f"--muscles {name!r}: neither a muscle of this model, a group with members in it, "
-                             "nor gravity / velocity / floor")
+                             f"nor gravity / velocity / floor{hint}")
         out.append(own)
     return out
 

@@ -112,7 +112,8 @@ def feet_only_frames(trial: Trial, reps: phases.Repetitions) -> tuple[np.ndarray
     if trial.marked is not None and trial.marked_label == "stance":
         return trial.marked.copy(), (f"not a sit-to-stand: right-foot stance from the force plates computed "
                                      f"({int(trial.marked.sum())} frames)")
-    return np.ones(len(trial.time), bool), "not a sit-to-stand: every frame taken as standing on the feet alone"
+    return np.ones(len(trial.time), bool), ("not a sit-to-stand: every frame taken as standing on both feet alone (a squat; "
+                                            "for walking, mark the stance with a GRF file)")
 
 
 def muscle_forces_at_full_activation(model: Model, res: Result, time: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -183,10 +184,12 @@ def muscle_contributions(model: Model, trial: Trial | str | Path, options: Optio
         from explorer.trials import force_file as ff
 
         read = forces if isinstance(forces, ff.ForceFile) else ff.read_force_file(forces)
-        sampled = ff.forces_at(ff.match_forces(read, model, probe.muscles), trial.time, trial.name)
+        matched = ff.match_forces(read, model, probe.muscles)
+        sampled = ff.forces_at(matched, trial.time, trial.name)
         file_forces, source = sampled.forces, read.name
         computed = computed & sampled.covered
-        notes += [sampled.note]
+        notes += [*matched.notes, sampled.note, f"{read.name}: its muscles' forces are used; its own reserves and "
+                  "residuals are not: the chain's reserves are what those muscles leave of each torque"]
         if not computed.any():
             raise InputError(f"{read.name}: covers none of {trial.name}'s computed frames "
                              f"({trial.time[0]:g} to {trial.time[-1]:g} s)")
