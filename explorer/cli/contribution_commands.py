@@ -101,9 +101,9 @@ def cmd_contributions(args) -> None:
 
 
 def _chart_names(mc, wanted) -> list[str]:
-    from explorer.analyses.groups import groups_for, model_muscle
-
     import difflib
+
+    from explorer.analyses.groups import groups_for, model_muscle
 
     groups, out = groups_for(mc.muscles), []
     others = ("gravity", "velocity", "floor")
