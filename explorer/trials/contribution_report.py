@@ -210,3 +210,24 @@ def default_curves(mc) -> list[str]:
         if own is not None:
             out.append(own)
     return out
+
+
+def rise_peaks(mc, names: list[str], chain=None) -> dict[str, dict[str, np.ndarray]]:
+    """{name: {"force", "support", "progression": (K,)}}: per rise, the largest value over its computed frames,
+    seat-off to standing, of each muscle's or group's force (N, members summed) and contributions (m s^-2)."""
+    chain = chain or mc.pivot
+    c = chain.contributions
+    groups = groups_for(mc.muscles)
+    out = {}
+    for name in names:
+        idx = [mc.muscles.index(m) for m in groups.get(name, [name])]
+        series = {"force": np.nansum(chain.forces[:, idx], axis=1),
+                  "support": np.nansum(c.muscles[:, 1, idx], axis=1), "progression": np.nansum(c.muscles[:, 0, idx], axis=1)}
+        out[name] = {}
+        for key, v in series.items():
+            peaks = []
+            for k in range(1, mc.repetitions.count + 1):
+                f = np.flatnonzero((mc.repetitions.repetition == k) & mc.computed)
+                peaks.append(float(v[f].max()) if len(f) else np.nan)
+            out[name][key] = np.array(peaks)
+    return out
