@@ -132,9 +132,10 @@ def summary_lines(mc, elapsed_s: float) -> list[str]:
              f"closure residual: max {np.nanmax(c.closure_residual[k]):.2e} m/s^2 over the computed frames"
              if k.any() else "closure residual: no frame computed"]
     if k.any():
-        res = np.abs(mc.pivot.reserves[k])
-        lines.append("reserves (peak): " + ", ".join(f"{mc.pivot.coordinates[a]} {np.nanmax(res[:, j]):.1f} N m"
-                                                     for j, a in enumerate(mc.pivot.actuated)))
+        use = cr.reserve_use(mc)
+        lines.append("reserves (peak; frames over 1 N m; integral): " + ", ".join(
+            f"{name} {u['peak_nm']:.1f} N m; {u['frames_over_threshold']}; {u['integral_nm_s']:.2f} N m s"
+            for name, u in use.items()))
         fr = mc.pivot.floor
         lines.append(f"floor: centre of pressure between heel and toe in {100 * fr.on_foot[k].mean():.0f} % of the "
                      f"computed frames (peak moment {np.nanmax(np.abs(fr.moment[k])):.0f} N m)")

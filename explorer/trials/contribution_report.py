@@ -75,6 +75,18 @@ def _mean_over(frames):
     return mean
 
 
+def reserve_use(mc, threshold_nm: float = 1.0) -> dict:
+    """Where static optimization (or a force file's muscles) fell short: per joint, the frames whose reserve is over
+    `threshold_nm`, its peak |r| (N m) and its integral over time of |r| (N m s), over the computed frames."""
+    k = mc.computed
+    r = np.abs(np.nan_to_num(mc.pivot.reserves))
+    dt = np.gradient(mc.time) if len(mc.time) > 1 else np.ones(1)
+    return {mc.pivot.coordinates[a]: {"frames_over_threshold": int((r[k, j] > threshold_nm).sum()),
+                                      "peak_nm": float(r[k, j].max(initial=0.0)),
+                                      "integral_nm_s": float((r[k, j] * dt[k]).sum()), "threshold_nm": threshold_nm}
+            for j, a in enumerate(mc.pivot.actuated)}
+
+
 def summary(rises: list[dict]) -> dict:
     """{phase: {quantity or "force": {name: {"mean", "sd", "n"}}}} over the rises (SD with ddof 1; None with fewer than two)."""
     out = {}
@@ -163,6 +175,7 @@ def as_json(mc, model_name: str = "") -> dict:
            "repetition": [int(v) for v in mc.repetitions.repetition], "phase": [str(v) for v in mc.repetitions.phase]}
     out.update(_chain_json(mc, mc.pivot))
     out["activations"] = {m: _list(mc.activations[:, i], mc.computed) for i, m in enumerate(mc.muscles)}
+    out["reserve_use"] = reserve_use(mc)
     out["repetitions"] = rises
     out["summary"] = summary(rises)
     out["welded_foot"] = _chain_json(mc, mc.welded)

@@ -52,6 +52,9 @@ def test_the_json_has_every_key_per_frame_with_null_where_not_computed(sts_json)
                                                                for r in out["repetitions"]]))
     assert "welded_foot" in out and "floor" not in out["welded_foot"]
     assert out["units"]["torques"] == "N m"
+    use = out["reserve_use"]["theta2"]
+    knee = [abs(v) for v in out["reserves"]["theta2"] if v is not None]
+    assert use["peak_nm"] == pytest.approx(max(knee)) and use["frames_over_threshold"] == sum(v > 1.0 for v in knee)
 
 
 def test_the_terminal_summary_names_the_top_muscles(sts_json):
