@@ -139,6 +139,8 @@ class ContributionsPanel:
             self.chart.visible = False
             self.frame_text.content = ""
             self.status.content = "_Not computed yet for this trial, model and options._"
+            if self.state.quantity in TRIAL_QUANTITIES and self.state.trial is not None:
+                self._start()  # the muscles are coloured by it: computed for the new trial, model or options
 
     def _export(self, ext):
         mc = self.state.contributions.current()
