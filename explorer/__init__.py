@@ -25,55 +25,18 @@ __all__ = [
 ]
 
 
-# The flat module names of earlier releases, for scripts written against them: `from explorer import
-# trial` gives explorer.trials.trial (imported on first use).
-_MOVED = {
-    "model": "explorer.osim.model",
-    "osim_reader": "explorer.osim.reader",
-    "model_json": "explorer.osim.json_form",
-    "model_validation": "explorer.osim.validation",
-    "functions": "explorer.osim.functions",
-    "meshes": "explorer.osim.meshes",
-    "function_table": "explorer.paths.function_table",
-    "kinematics": "explorer.paths.kinematics",
-    "muscles": "explorer.paths.muscles",
-    "distinct_poses": "explorer.paths.distinct_poses",
-    "geometry": "explorer.paths.geometry",
-    "wrapping": "explorer.paths.wrap.wrapping",
-    "cylinder": "explorer.paths.wrap.cylinder",
-    "spiral": "explorer.paths.wrap.spiral",
-    "wrap_rounds": "explorer.paths.wrap.rounds",
-    "posture": "explorer.dynamics.posture",
-    "sagittal": "explorer.dynamics.sagittal_model",
-    "contact": "explorer.dynamics.contact",
-    "planar": "explorer.dynamics.planar",
-    "potentials": "explorer.dynamics.potentials",
-    "evaluation": "explorer.dynamics.evaluation",
-    "grid": "explorer.dynamics.grid",
-    "streaming": "explorer.dynamics.streaming",
-    "quantities": "explorer.analyses.quantities",
-    "groups": "explorer.analyses.groups",
-    "capacity": "explorer.analyses.capacity",
-    "whatif": "explorer.analyses.whatif",
-    "joint_accelerations": "explorer.analyses.joint_accelerations",
-    "explain": "explorer.analyses.explain",
-    "opensim3d": "explorer.analyses.check3d",
-    "trial": "explorer.trials.trial",
-    "phases": "explorer.trials.phases",
-    "figure4": "explorer.trials.figure4",
-    "agreement": "explorer.trials.agreement",
-    "outlines": "explorer.figures.outlines",
-    "lessons": "explorer.teaching.lessons",
-    "classroom": "explorer.teaching.classroom",
-    "predict_reveal": "explorer.teaching.predict_reveal",
-    "cli": "explorer.cli.commands",
-    "bench": "explorer.cli.bench",
-}
+# Names that moved, kept for one release with a warning naming the new place and the date they go.
+# (The 40 flat module names of the first layout, `explorer.trial` and the like, were never released
+# and are gone: use the layered names, e.g. explorer.trials.trial.)
+_DEPRECATED = {"uploads": ("explorer.app.uploads", "2027-03-31")}
 
 
 def __getattr__(name: str):
-    if name in _MOVED:
+    if name in _DEPRECATED:
         import importlib
+        import warnings
 
-        return importlib.import_module(_MOVED[name])
+        new, until = _DEPRECATED[name]
+        warnings.warn(f"explorer.{name} moved to {new}; the old name goes on {until}", DeprecationWarning, stacklevel=2)
+        return importlib.import_module(new)
     raise AttributeError(f"module 'explorer' has no attribute {name!r}")

@@ -1,5 +1,5 @@
 """An OpenCap session in a tab: given at launch (`--session DIR`) or uploaded as a .zip from the Trial or
-the Model folder (read by explorer.uploads in a child process, within size and time limits). Its model
+the Model folder (read by explorer.app.uploads in a child process, within size and time limits). Its model
 becomes the tab's and its trials are listed in the Trial folder."""
 
 from __future__ import annotations
@@ -9,7 +9,7 @@ import re
 import time
 from pathlib import Path
 
-from explorer import uploads
+from explorer.app import uploads
 from explorer.app.upload_answers import answer_uploads
 
 log = logging.getLogger("explorer.app")

@@ -21,7 +21,7 @@ from explorer.app import viser_door
 
 log = logging.getLogger("explorer.app")
 MAX_TEXT = 2000
-MAX_UPLOAD_BYTES = 20 * 2**20  # explorer.uploads.MAX_BYTES: refused before any part is buffered
+MAX_UPLOAD_BYTES = 20 * 2**20  # explorer.app.uploads.MAX_BYTES: refused before any part is buffered
 
 
 def problem(handle, value) -> str | None:

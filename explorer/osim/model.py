@@ -167,7 +167,7 @@ class Model:
     # path forces that are not muscles ("PathActuator 'assist'", ligaments, springs): read past, as a
     # coordinate actuator is; no potential of theirs is computed, and no muscle's depends on them
     ignored_forces: tuple[str, ...] = ()
-    # the .osim bytes it was read from, kept only when that file is gone (an upload, explorer.uploads): what
+    # the .osim bytes it was read from, kept only when that file is gone (an upload, explorer.app.uploads): what
     # needs the file again (the 3D check hands it to OpenSim) writes them out for the moment it reads them
     osim_bytes: bytes | None = field(default=None, repr=False)
 

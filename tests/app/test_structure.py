@@ -76,5 +76,7 @@ def test_the_state_has_no_viser_and_only_it_evaluates():
         text = p.read_text()
         if name == "explorer.app.state":
             assert "import viser" not in text and "from viser" not in text
-        elif name != "explorer.app.cache":  # the shared, read-only grid of every tab
+        # the cache: the shared, read-only grid of every tab; uploads: a child process refuses an uploaded model
+        # that does not evaluate at the paper's seated posture, before any tab holds it
+        elif name not in ("explorer.app.cache", "explorer.app.uploads"):
             assert "explorer.evaluate(" not in text and "evaluate(" not in text.replace("evaluate_many(", ""), name

@@ -6,7 +6,7 @@ import logging
 from pathlib import Path
 
 import explorer
-from explorer import uploads
+from explorer.app import uploads
 from explorer.analyses.subject import compare_to_generic, generic_model_of
 from explorer.app import sessions
 from explorer.app.jobs import Latest, Quiet

@@ -1,4 +1,4 @@
-"""explorer/uploads.py: uploaded models are bounded in size and time, leave no file, and are cached by content."""
+"""explorer/app/uploads.py: uploaded models are bounded in size and time, leave no file, and are cached by content."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ import pytest
 
 import explorer
 from explorer.osim.loading import bundled_osim
-from explorer.uploads import UploadCache, read_model_upload, read_stance_upload, read_trial_upload, safe_name
+from explorer.app.uploads import UploadCache, read_model_upload, read_stance_upload, read_trial_upload, safe_name
 
 FEMUR = b"<mesh_file>femur_r.vtp</mesh_file>"
 TIBIA = b"<mesh_file>tibia_r.vtp</mesh_file>"
@@ -178,7 +178,7 @@ def _session_zip(extra=()) -> bytes:
 def test_session_uploads(tmpdir_watch):
     """A session .zip is read in a child process like a model (nothing left behind), its model named by the
     upload; identical zips share one Session; a hostile zip or another kind of file is refused in one line."""
-    from explorer.uploads import read_session_upload
+    from explorer.app.uploads import read_session_upload
 
     data = _session_zip()
     cache = UploadCache(2)
@@ -212,7 +212,7 @@ def test_an_upload_is_read_under_a_temp_folder_too_long_for_a_socket(tmp_path):
     assert len(str(deep)) > 110
     code = ("import tempfile, sys; tempfile.tempdir = sys.argv[1]\n"
             "from explorer.osim.loading import bundled_osim\n"
-            "from explorer.uploads import read_model_upload\n"
+            "from explorer.app.uploads import read_model_upload\n"
             "up = read_model_upload('deep.osim', bundled_osim('gait2354').read_bytes())\n"
             "print(len(up.model.muscles))\n")
     out = subprocess.run([sys.executable, "-c", code, str(deep)], capture_output=True, text=True, timeout=240)

@@ -97,7 +97,7 @@ def _context():
         if _ctx is None:
             _ctx = multiprocessing.get_context("forkserver")
             # the readers fork from a process that holds the explorer and its compiled loops already
-            _ctx.set_forkserver_preload(["explorer.uploads", "explorer.dynamics.warm"])
+            _ctx.set_forkserver_preload(["explorer.app.uploads", "explorer.dynamics.warm"])
             _short_socket_folder()
         return _ctx
 
