@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 import explorer
-from explorer.osim.loading import bundled_osim
 from explorer.app.uploads import UploadCache, read_model_upload, read_stance_upload, read_trial_upload, safe_name
+from explorer.osim.loading import bundled_osim
 
 FEMUR = b"<mesh_file>femur_r.vtp</mesh_file>"
 TIBIA = b"<mesh_file>tibia_r.vtp</mesh_file>"

@@ -6,9 +6,8 @@ import logging
 from pathlib import Path
 
 import explorer
-from explorer.app import uploads
 from explorer.analyses.subject import compare_to_generic, generic_model_of
-from explorer.app import sessions
+from explorer.app import sessions, uploads
 from explorer.app.jobs import Latest, Quiet
 from explorer.app.upload_answers import answer_uploads
 from explorer.dynamics.contact import PIVOT_NAMES
