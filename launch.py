@@ -11,4 +11,4 @@ import sys
 from explorer.cli.serve import main
 
 if __name__ == "__main__":
-    sys.exit(main(sys.argv[1:], prog="launch.py"))
+    sys.exit(main(sys.argv[1:], prog="python launch.py"))

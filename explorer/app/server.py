@@ -61,7 +61,7 @@ class App:
         self.trial, self.grf = trial, grf  # --trial / --grf: each tab's initial trial (default: the real motion-capture one)
         self.session = session  # --session: an OpenCap session (its model is `model`) opened in every tab
         self.caches = Caches(model)
-        self.exports_dir = Path(exports_dir)
+        self.exports_dir = Path(exports_dir).expanduser().resolve()  # printed at start, shown in Export
         self.tabs: dict[int, Tab] = {}
         self._gone: set[int] = set()  # clients that left, possibly while their tab was being built
         self._building = 0

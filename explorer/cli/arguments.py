@@ -4,7 +4,9 @@ factors, the model options; a parser whose errors are one line (InputError, exit
 from __future__ import annotations
 
 import argparse
+import difflib
 import math
+import os
 import re
 import sys
 from pathlib import Path
@@ -60,8 +62,51 @@ def _positive(kind, unit: str):
     return parse
 
 
+def invoked_as(argv0: str) -> str:
+    """The command's name as the user typed it: `explorer`, `python -m explorer` or `python launch.py`."""
+    base = os.path.basename(argv0 or "")
+    if base in ("__main__.py", "-m", "-c", "") or base.startswith("python"):
+        return "python -m explorer"
+    if base.endswith(".py"):
+        return f"python {base}"
+    return base
+
+
+def model_help() -> str:
+    """Every --model's help: the bundled models by name (the first is the default), or an .osim path."""
+    names = list(loading.BUNDLED)
+    return f"a bundled model, {names[0]} (default), {', '.join(names[1:])}, or a path to an .osim file"
+
+
+def nearest_names(name: str, names, n: int = 3) -> list[str]:
+    """Up to n of `names` closest to a mistyped `name`: those that contain it (soleus -> soleus_r) first, then the
+    most similar spellings."""
+    key = name.strip().lower()
+    names = list(dict.fromkeys(names))
+    contains = [m for m in names if key and key in m.lower()]
+    close = difflib.get_close_matches(key, [m.lower() for m in names], n=n, cutoff=0.5)
+    similar = [next(m for m in names if m.lower() == c) for c in close]
+    return list(dict.fromkeys(contains + similar))[:n]
+
+
+def unknown_name(flag: str, name: str, what: str, names) -> InputError:
+    """The one-line error for a name that is not among `names`, suggesting the nearest."""
+    near = nearest_names(name, names)
+    return InputError(f"{flag} {name!r}: not {what}" + (f"; nearest: {', '.join(near)}" if near else ""))
+
+
+def check_muscles(flag: str, wanted, muscles, groups=()) -> None:
+    """InputError (with the nearest names) for the first of `wanted` that is neither a muscle (under any bundled
+    model's name for it) nor a group of this model."""
+    from explorer.analyses.groups import model_muscle
+
+    for name in wanted:
+        if model_muscle(name, muscles) is None and name not in groups:
+            raise unknown_name(flag, name, "a muscle or group of this model", [*muscles, *groups])
+
+
 def _add_model_options(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--model", default=None, help="gait2354 (default), gait2392, LaiUhlrich2022, or a path to an .osim file")
+    p.add_argument("--model", default=None, help=model_help())
     p.add_argument("--pivot", choices=["B", "C", "T"], default="B", help="joint 0 at B (default), heel C or toe T")
     p.add_argument("--bilateral", action="store_true", help="both legs move together (leg masses doubled)")
     p.add_argument("--welded-foot", action="store_true", help="no joint 0: a 3-DOF chain on a fixed foot")

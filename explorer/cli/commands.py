@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from explorer.cli.arguments import _check_folder, _Parser, load_model  # noqa: F401 (_Parser: where it was)
+from explorer.cli.arguments import _check_folder, _Parser, check_muscles, invoked_as, load_model, unknown_name  # noqa: F401
 from explorer.cli.generic import cmd_report, evaluate_generic, generic_for, generic_json, print_generic_table
 from explorer.cli.parser import build_parser
 from explorer.cli.session import cmd_session
@@ -184,6 +184,10 @@ def cmd_search(args) -> None:
     if args.top < 1:
         raise InputError(f"--top {args.top}: use 1 or more")
     model = load_model(args.model)
+    from explorer.analyses.groups import groups_for
+
+    muscles = explorer_muscles(model)
+    check_muscles("--muscles", args.muscles, muscles, groups_for(muscles))
     found = posture_search(model, args.muscles, args.quantity, Options(args.pivot, args.bilateral, args.welded_foot),
                            dict(args.strength), args.top)
     if args.json:
@@ -226,7 +230,7 @@ def cmd_explain(args) -> None:
     res = evaluate(model, [[args.theta0, args.theta1, args.theta2, args.theta3, args.pelvis_tilt]],
                    options=Options(args.pivot, args.bilateral, args.welded_foot))
     if args.muscle not in res.muscles:
-        raise InputError(f"--muscle {args.muscle!r}: not a right-side muscle of {model.name} (e.g. {', '.join(res.muscles[:4])})")
+        raise unknown_name("--muscle", args.muscle, f"a right-side muscle of {model.name}", res.muscles)
     ex = explain.explain(res, args.muscle)
     print((explain.to_latex if args.latex else explain.to_markdown)(ex, args.digits))
 
@@ -242,14 +246,23 @@ COMMANDS = {"report": cmd_report, "evaluate": cmd_evaluate, "grid": cmd_grid, "t
             "bench": cmd_bench, "session": cmd_session}
 
 
-def main(argv: list[str] | None = None) -> int:
+def explorer_muscles(model) -> list[str]:
+    """The right-side muscles a command's --muscle/--muscles names (the model's own names)."""
+    from explorer.dynamics.evaluation import right_side_muscles
+
+    return list(right_side_muscles(model))
+
+
+def main(argv: list[str] | None = None, prog: str | None = None) -> int:
+    """The command line; `prog`: the name it was invoked as (default: from sys.argv[0])."""
+    prog = prog or invoked_as(sys.argv[0])
     argv = sys.argv[1:] if argv is None else list(argv)
     if argv[:1] == ["serve"]:  # the GUI: its own parser (launch.py's), its own exit statuses
         from explorer.cli.serve import main as serve
 
-        return serve(argv[1:])
+        return serve(argv[1:], prog=f"{prog} serve")
     try:
-        args = build_parser().parse_args(argv)
+        args = build_parser(prog).parse_args(argv)
         COMMANDS[args.command](args)
         return 0
     except (InputError, ModelError) as e:

@@ -5,13 +5,26 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from explorer.cli.arguments import _add_model_options, _add_strength_option, _angle, _Parser, _positive
+from explorer.cli.arguments import _add_model_options, _add_strength_option, _angle, _Parser, _positive, model_help
 from explorer.cli.generic import add_generic_option, add_report_parser
 from explorer.cli.session import add_parser as add_session_parser
 
+# `explorer --help`'s examples: one for each of the three uses (explore, what-if, slides).
+EXAMPLES = (
+    ("serve", "the explorer in the browser, at http://127.0.0.1:8080"),
+    ("compare --a 0 90 -90 0 --b 0 90 -90 -10", "what-if: every muscle at posture A against posture B"),
+    ("explain --muscle soleus_r --theta1 0 --theta2 90 --theta3 -90 --pelvis-tilt 0 --latex",
+     "for a slide: one muscle's potential, step by step, in LaTeX"),
+)
 
-def build_parser() -> argparse.ArgumentParser:
-    ap = _Parser(prog="python -m explorer", description="Muscle potentials of the 4-link sit-to-stand model.")
+
+def examples_text(prog: str) -> str:
+    return "examples:\n" + "\n".join(f"  {prog} {cmd}\n      {what}" for cmd, what in EXAMPLES)
+
+
+def build_parser(prog: str = "python -m explorer") -> argparse.ArgumentParser:
+    ap = _Parser(prog=prog, description="Muscle potentials of the 4-link sit-to-stand model.", epilog=examples_text(prog),
+                 formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = ap.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     ev = sub.add_parser("evaluate", help="potentials at one or many postures")
@@ -45,7 +58,7 @@ def build_parser() -> argparse.ArgumentParser:
     for name in ("theta1", "theta2", "theta3"):
         c3.add_argument(f"--{name}", type=_angle, required=True, metavar="DEG")
     c3.add_argument("--pelvis-tilt", type=_angle, required=True, metavar="DEG")
-    c3.add_argument("--model", default=None)
+    c3.add_argument("--model", default=None, help=model_help())
     c3.add_argument("--json", action="store_true")
 
     gr = sub.add_parser("grid", help="the momentum-transfer grid (9,025 postures at 5 deg) to CSV or Parquet, streamed")
@@ -102,5 +115,5 @@ def build_parser() -> argparse.ArgumentParser:
                     help="single-posture repetitions (median reported)")
     be.add_argument("--opensim-postures", type=_positive(int, "postures"), default=300,
                     help="grid postures OpenSim is timed on")
-    be.add_argument("--model", default=None)
+    be.add_argument("--model", default=None, help=model_help())
     return ap

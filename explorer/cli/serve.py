@@ -14,6 +14,8 @@ import socket
 import sys
 import time
 
+from explorer.cli.arguments import model_help
+
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message):  # one line, status 2 (argparse prints its usage first)
@@ -70,13 +72,14 @@ def _session(a):
     return session
 
 
-def main(argv=None, prog: str = "explorer serve") -> int:
-    """Serve the explorer until interrupted; 0, or 2 for bad input (one line), 1 for a port in use."""
+def build_parser(prog: str = "explorer serve") -> argparse.ArgumentParser:
+    """`explorer serve`'s options (launch.py's)."""
     ap = _Parser(prog=prog, description="Interactive posture explorer (Induced Acceleration Analysis, sit-to-stand).")
     ap.add_argument("--host", type=_host, default="127.0.0.1", help="interface to bind (default 127.0.0.1, loopback only)")
     ap.add_argument("--port", type=_port, default=8080, help="port (default 8080); exits if it is taken")
-    ap.add_argument("--model", default=None, help="bundled model name (gait2354, gait2392) or an .osim path")
-    ap.add_argument("--exports", default="exports", help="folder for exported files (default ./exports)")
+    ap.add_argument("--model", default=None, help=model_help())
+    ap.add_argument("--exports", default="exports", help="folder that keeps every exported file (default: exports in the current "
+                    "folder; its full path is printed at start)")
     ap.add_argument("--trial", default=None, help="initial trial (.mot/.sto OpenSim coordinates or .csv of sagittal "
                     "angles); default: the bundled motion-capture sit-to-stand (five rises)")
     ap.add_argument("--grf", default=None, help="ground reaction forces (.mot) marking the right foot's stance "
@@ -90,7 +93,12 @@ def main(argv=None, prog: str = "explorer serve") -> int:
     ap.add_argument("--presenter-code", default=None, metavar="CODE", help="the presenter's code (4-32 letters or "
                     "digits; default: a random one, printed at start)")
     ap.add_argument("--log-level", default="INFO")
-    a = ap.parse_args(argv)
+    return ap
+
+
+def main(argv=None, prog: str = "explorer serve") -> int:
+    """Serve the explorer until interrupted; 0, or 2 for bad input (one line), 1 for a port in use."""
+    a = build_parser(prog).parse_args(argv)
     logging.basicConfig(level=getattr(logging, a.log_level.upper(), logging.INFO),
                         format="%(asctime)s %(levelname)s %(name)s: %(message)s")
     for noisy in ("websockets", "asyncio", "matplotlib", "PIL"):
@@ -141,6 +149,7 @@ def main(argv=None, prog: str = "explorer serve") -> int:
         print(f"error: {e}", file=sys.stderr)
         return 1
     print(f"Explorer ({model.name}) serving at {app.url}", flush=True)
+    print(f"Exports are kept in {app.exports_dir}", flush=True)
     print(f"Presenter code: {app.classroom.code}" + (" (or open the first tab on this machine: --presenter)"
                                                       if a.presenter else ""), flush=True)
     try:

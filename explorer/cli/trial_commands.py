@@ -7,7 +7,7 @@ import json
 import math
 import sys
 
-from explorer.cli.arguments import _check_folder, load_model
+from explorer.cli.arguments import _check_folder, check_muscles, load_model
 from explorer.cli.generic import add_table_columns, trial_generic
 from explorer.cli.session import print_notes
 from explorer.dynamics.evaluation import Options, evaluate
@@ -34,6 +34,12 @@ def cmd_trial(args) -> None:
         if path.suffix.lower() not in (".png", ".svg", ".csv"):
             raise InputError(f"{path}: use a .png, .svg or .csv file name for --figure4")
     model = load_model(args.model)
+    if args.muscles:
+        from explorer.analyses.groups import groups_for
+        from explorer.dynamics.evaluation import right_side_muscles
+
+        muscles = list(right_side_muscles(model))
+        check_muscles("--muscles", args.muscles, muscles, groups_for(muscles))
     t = tr.load_trial(args.file, args.grf, args.threshold, model)  # with the model's own coordinates and signs
     print_notes(t.notes)
     start = time.perf_counter()

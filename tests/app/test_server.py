@@ -168,3 +168,19 @@ def test_launch_with_a_bad_session_exits_2_in_one_line(tmp_path):
                            capture_output=True, text=True, timeout=120)
         err = p.stderr.strip().splitlines()
         assert p.returncode == 2 and len(err) == 1 and err[0].startswith("error: --session") and says in err[0], p.stderr
+
+
+def test_the_exports_folder_full_path_is_printed_at_start(tmp_path):
+    """A relative --exports is printed as the full path the server writes into."""
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    p = subprocess.Popen([sys.executable, str(ROOT / "launch.py"), "--port", str(port), "--exports", "slides",
+                          "--log-level", "WARNING"], cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                         text=True)
+    try:
+        _wait_serving(p)
+        assert p.stdout.readline() == f"Exports are kept in {tmp_path.resolve() / 'slides'}\n"
+    finally:
+        p.kill()
+        p.wait(10)

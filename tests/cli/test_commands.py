@@ -121,7 +121,7 @@ def test_compare_and_search():
     out = json.loads(r.stdout)
     assert len(out["postures"]) == 3 and out["scores"] == sorted(out["scores"], reverse=True)
     r = run("search", "--muscles", "nobody")
-    assert r.returncode == 2 and "none of nobody" in r.stderr
+    assert r.returncode == 2 and r.stderr == "error: --muscles 'nobody': not a muscle or group of this model\n"
 
 
 @pytest.mark.opensim

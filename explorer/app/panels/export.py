@@ -41,6 +41,11 @@ def table_csv(res) -> bytes:
     return buf.getvalue().encode()
 
 
+def folder_text(folder: Path) -> str:
+    """The Export folder's first line: where the server keeps every export."""
+    return f"Downloaded by your browser, and kept on the server in `{folder}`"
+
+
 class ExportPanel:
     def __init__(self, gui, state, report, client, exports_dir: Path, scene=None):
         self.state, self.report, self.client, self.exports_dir = state, report, client, Path(exports_dir)
@@ -49,6 +54,7 @@ class ExportPanel:
         self._lines_for_export = scene.for_export if scene is not None else contextlib.nullcontext
         self._animating = False
         with gui.add_folder("Export", expand_by_default=False):
+            self.where = gui.add_markdown(folder_text(self.exports_dir))
             self.size = gui.add_dropdown("Size", tuple(exporting.SIZES), initial_value="1920\u00d71080")
             self.bg = gui.add_dropdown("Background", ("white", "transparent"), initial_value="white")
             self.annotate = gui.add_checkbox("Legend and caption", True)
