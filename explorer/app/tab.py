@@ -1,7 +1,9 @@
 """One browser tab built: its state, its scene and its panels, in the order the panel shows them.
 
-The first screen (1440 x 900) holds the posture sliders and live angles, the colouring with its
-legend, and the selected muscle's heatmap; the other features sit in collapsed folders below."""
+The first screen (1440 x 900) holds "Follow the presenter" while a presenter is live, a lesson's caption with
+Back/Next, the posture sliders and live angles, the colouring with its legend, and the selected muscle's
+heatmap; the other features sit in collapsed folders below, in the order of the three uses (explore, teach,
+slides), then the rest (FOLDERS)."""
 
 from __future__ import annotations
 
@@ -33,6 +35,11 @@ from explorer.app.view_geometry import FRAME_POSTURES, body_box, meshes_for, sag
 
 log = logging.getLogger("explorer.app")
 TITLE = "**Sit-to-stand IAA explorer** \u2014 4-link model (Schloemer & Siston)"
+# The side panel's folders top to bottom (the GUI tests and the docs' tour follow these labels).
+FOLDERS = {"explore": ("Presets & ranges", "What-if: A/B and search", "Trial", "Capacity & strength"),
+           "teach": ("Classroom", "Lessons", "Joint accelerations"),
+           "slides": ("Export",),
+           "the rest": ("Heatmap axes", "Legend", "3D view", "Model & groups", "3D check", "How it is computed")}
 
 
 class Tab:
@@ -55,22 +62,30 @@ class Tab:
         gui.configure_theme(control_width="large", show_share_button=False)
         gui.add_markdown(TITLE)
         r = self.report
+        # The first screen: a live presenter's "Follow the presenter", a lesson's caption with its Back/Next, the
+        # sliders and angles, the colouring, the heatmap with its bars. Then the folders by use: explore, teach,
+        # slides, then the settings and checks.
         classroom = ClassroomPanel(gui, s, r, client, hub, address) if hub is not None else None
-        caption = gui.add_markdown("")  # a lesson's caption, this tab's or the presenter's
-        posture, colouring = PosturePanel(gui, s, r), ColouringPanel(gui, s, r)
-        self.panels = [posture, colouring, GridViewsPanel(gui, s, r)]
+        lessons = LessonsPanel(gui, s, r, client)
+        posture, colouring, grid = PosturePanel(gui, s, r), ColouringPanel(gui, s, r), GridViewsPanel(gui, s, r)
+        # explore: posture presets, what-if, real trials, capacity and strength
         posture.add_secondary(gui)
-        colouring.add_secondary(gui)
-        self.panels += [ViewPanel(gui, s, r, self.scene), TrialPanel(gui, s, r, client, trial, grf),
-                       CapacityPanel(gui, s, r, self.scene), WhatIfPanel(gui, s, r, client),
-                       ModelPanel(gui, s, r, client), Check3DPanel(gui, s, r, client),
-                       ExportPanel(gui, s, r, client, exports_dir, self.scene),
-                       JointAccelerationsPanel(gui, s, r, self.scene)]
-        how = HowComputedPanel(gui, s, r, client)
-        lessons = LessonsPanel(gui, s, r, caption, client)
-        with lessons.folder:
+        self.panels = [posture, colouring, grid, WhatIfPanel(gui, s, r, client), TrialPanel(gui, s, r, client, trial, grf),
+                       CapacityPanel(gui, s, r, self.scene)]
+        # teach: the classroom (presenter, predict then reveal, class results), lessons and writing one, joints
+        if classroom is not None:
+            classroom.add_folder(gui)
+        with lessons.add_folder(gui):
             writer = LessonWriterPanel(gui, s, r, client)
-        self.panels += [how, lessons, writer]
+        self.panels += [lessons, writer, JointAccelerationsPanel(gui, s, r, self.scene)]
+        # slides
+        self.panels.append(ExportPanel(gui, s, r, client, exports_dir, self.scene))
+        # the rest: the views' settings, the model, the checks
+        grid.add_secondary(gui, r)
+        colouring.add_secondary(gui)
+        self.panels += [ViewPanel(gui, s, r, self.scene), ModelPanel(gui, s, r, client), Check3DPanel(gui, s, r, client)]
+        how = HowComputedPanel(gui, s, r, client)
+        self.panels.append(how)
         self.classroom = classroom
         if lesson is not None:
             r.guard("Lesson", s.load_lesson, lesson)

@@ -13,6 +13,7 @@ from pathlib import Path
 
 import pytest
 
+from explorer.app.tab import FOLDERS
 from tests.support import free_port  # noqa: F401 (the e2e tests import it from here)
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -57,6 +58,7 @@ def server(tmp_path_factory):
     stop_server(p)
 
 
+LAST_FOLDER = FOLDERS["the rest"][-1]
 PAGE_OPTIONS = dict(viewport={"width": 1440, "height": 900}, accept_downloads=True)
 
 
@@ -130,7 +132,7 @@ def open_page(ctx, url):
     # the side panel is drawn once the posture grid exists
     page.wait_for_function("() => document.body.innerText.includes('foot position')", timeout=30000)
     # the whole panel built: its last folder is there
-    page.wait_for_function("() => document.body.innerText.includes('Export')", timeout=30000)
+    page.wait_for_function("t => document.body.innerText.includes(t)", arg=LAST_FOLDER, timeout=30000)
     wait_for_images(page)
     return page
 

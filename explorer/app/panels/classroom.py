@@ -44,15 +44,24 @@ def poll_text(pv) -> str:
 
 
 class ClassroomPanel:
+    """Built in two parts: `__init__` puts "Follow the presenter" (shown while a presenter is live) and "Explore
+    alone" (while following) at the top of the first screen; `add_folder` builds the Classroom folder further down."""
+
     def __init__(self, gui, state, report, client, hub, address: str = ""):
         self.state, self.report, self.client, self.hub = state, report, client, hub
         self.id = client.client_id
         self._poll_seen = None
-        # collapsed: the first screen stays the sliders, the colouring and the heatmap
+        self._address = address
+        self.follow = gui.add_button("Follow the presenter", visible=False, hint="a presenter is live: mirror their view")
+        self.alone = gui.add_button("Explore alone", visible=False, hint="leave the presenter and move your own sliders")
+        self.follow.on_click(lambda _: report.guard("Follow", hub.follow, self.id))
+        self.alone.on_click(lambda _: report.guard("Explore alone", hub.unfollow, self.id))
+
+    def add_folder(self, gui):
+        """The Classroom folder: the status, the anonymous label, a question's pick, and the presenter's controls."""
+        state, report, hub = self.state, self.report, self.hub
         with gui.add_folder("Classroom", expand_by_default=False):
             self.status = gui.add_markdown("")
-            self.follow = gui.add_button("Follow the presenter", visible=False)
-            self.alone = gui.add_button("Explore alone", visible=False)
             self.label = gui.add_text("Your label (anonymous)", new_label(),
                                       hint="the presenter's results name your picks by this label only")
             self.poll_md = gui.add_markdown("")
@@ -72,8 +81,6 @@ class ClassroomPanel:
                 with gui.add_folder("Class results", expand_by_default=False):
                     self.results = gui.add_markdown("")
                     self.download = gui.add_button("Download results (.csv)")
-        self.follow.on_click(lambda _: report.guard("Follow", hub.follow, self.id))
-        self.alone.on_click(lambda _: report.guard("Explore alone", hub.unfollow, self.id))
         self.present.on_click(lambda _: report.guard("Present", self._claim))
         self.resign.on_click(lambda _: report.guard("Stop presenting", hub.resign, self.id))
         self.pick_btn.on_click(lambda _: report.guard("Pick", hub.pick, self.id, self.pick.value))
@@ -86,11 +93,10 @@ class ClassroomPanel:
             state.subscribe(ev, lambda *_: self._publish())
         state.subscribe("lesson", self._on_lesson)
         state.subscribe("model", lambda _m: setattr(self.pick, "options", tuple(state.muscles)))
-        client.camera.on_update(lambda _cam: self._publish())
-        self._address = address
+        self.client.camera.on_update(lambda _cam: self._publish())
 
     def start(self):
-        """Join the classroom once the tab is built (its status arrives from the hub's thread)."""
+        """Join the classroom once the tab is built, its folder too (its status arrives from the hub's thread)."""
         self.hub.join(self.id, self._on_view, self._on_status, self._address, self.label.value)
 
     # ------------------------------------------------------------ presenter

@@ -32,12 +32,6 @@ class GridViewsPanel:
         self._rasters = {}
         self._bar_key = None
         self.heat_img = gui.add_image(BLANK, format="png")
-        with gui.add_folder("Heatmap axes", expand_by_default=False):
-            x, y = state.heat_axes
-            self.hx = gui.add_dropdown("x axis", tuple(AXIS_CHOICES), initial_value=AXIS_LABEL[x])
-            self.hy = gui.add_dropdown("y axis", tuple(AXIS_CHOICES), initial_value=AXIS_LABEL[y])
-            for h in (self.hx, self.hy):
-                h.on_update(lambda _: report.guard("Heatmap", self._on_axes))
         tabs = gui.add_tab_group()
         with tabs.add_tab("Potentials"):
             self.bar_img = gui.add_image(BLANK, format="png")
@@ -50,6 +44,15 @@ class GridViewsPanel:
         for ev in ("view", "display"):
             state.subscribe(ev, lambda *_: self._job.request())
         self._job.request()
+
+    def add_secondary(self, gui, report):
+        """The heatmap's axes, in a collapsed folder with the other settings further down."""
+        with gui.add_folder("Heatmap axes", expand_by_default=False):
+            x, y = self.state.heat_axes
+            self.hx = gui.add_dropdown("x axis", tuple(AXIS_CHOICES), initial_value=AXIS_LABEL[x])
+            self.hy = gui.add_dropdown("y axis", tuple(AXIS_CHOICES), initial_value=AXIS_LABEL[y])
+            for h in (self.hx, self.hy):
+                h.on_update(lambda _: report.guard("Heatmap", self._on_axes))
 
     def _on_axes(self):
         self.state.set_display(heat_axes=(AXIS_CHOICES[self.hx.value], AXIS_CHOICES[self.hy.value]))

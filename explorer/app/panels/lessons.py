@@ -30,21 +30,32 @@ def _titles(files) -> tuple:
 
 
 class LessonsPanel:
-    def __init__(self, gui, state, report, caption, client):
-        self.state, self.report = state, report
+    """Built in two parts: `__init__` puts the caption and its Back/Next (shown while a lesson is loaded) at the top
+    of the panel; `add_folder` builds the Lessons folder (choose, upload) further down."""
+
+    def __init__(self, gui, state, report, client):
+        self.state, self.report, self.client = state, report, client
+        self.caption = gui.add_markdown("")  # this tab's step, or the presenter's when following
+        self.steps = gui.add_button_group("Lesson step", ("Back", "Next"), visible=False)
+        self.steps.on_click(lambda e: report.guard("Lesson step", state.lesson_step, -1 if e.target.value == "Back" else 1))
+        self.where = None
+        state.subscribe("lesson", self._on_lesson)
+        state.subscribe("caption", self._on_caption)
+
+    def add_folder(self, gui):
+        """The Lessons folder: a bundled or uploaded lesson, and where it stands (the lesson writer goes in it too)."""
+        state, report = self.state, self.report
         self.bundled = bundled_titles()
-        self.caption = caption  # a markdown handle near the top of the panel
-        with gui.add_folder("Lessons", expand_by_default=False) as self.folder:  # the lesson writer goes in it too
+        with gui.add_folder("Lessons", expand_by_default=False) as self.folder:
             self.choice = gui.add_dropdown("Lesson", (NONE, *self.bundled), initial_value=NONE)
             self.load = gui.add_button("Load lesson")
             self.load.on_click(lambda _: report.guard("Lesson", self._load_bundled))
             self.upload = gui.add_upload_button("Upload a lesson (.yaml/.json)", mime_type=".yaml,.yml,.json")
-            answer_uploads(self.upload, state, client, "Lesson", self._on_upload)
-            self.steps = gui.add_button_group("Step", ("Back", "Next"))
-            self.steps.on_click(lambda e: report.guard("Lesson step", state.lesson_step, -1 if e.target.value == "Back" else 1))
+            answer_uploads(self.upload, state, self.client, "Lesson", self._on_upload)
             self.where = gui.add_markdown("No lesson loaded. The format: docs/lessons.md.")
-        state.subscribe("lesson", self._on_lesson)
-        state.subscribe("caption", self._on_caption)
+        if state.lesson is not None:
+            self._on_lesson(state.lesson)
+        return self.folder
 
     def _load_bundled(self):
         path = self.bundled.get(self.choice.value)
@@ -58,10 +69,11 @@ class LessonsPanel:
         return f"{len(self.state.lesson.lesson.steps)} steps"
 
     def _on_lesson(self, cursor):
+        self.steps.visible = cursor is not None
         text = "No lesson loaded." if cursor is None else (
             f"**{cursor.lesson.title}**: step {cursor.index + 1} of {len(cursor.lesson.steps)}"
             + (f"\n\nSource: {cursor.lesson.source}" if cursor.lesson.source else ""))
-        if self.where.content != text:
+        if self.where is not None and self.where.content != text:
             self.where.content = text
 
     def _on_caption(self, text):
