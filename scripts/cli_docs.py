@@ -45,6 +45,27 @@ it shows is what `{PROG} SUBCOMMAND --help` prints.
 
 """
 
+OUTRO = """## Good to know
+
+Every command takes `--model`. `grid` computes and writes `--chunk` postures at a time (default
+10,000), so memory does not grow with the grid; `--workers N` uses N processes; on a terminal a
+progress bar runs on stderr and a last line gives the rows, the time and the rate. `.parquet`
+needs `pip install 'explorer[parquet]'`, and says so if it is missing.
+
+Bad input gets a one-line error naming the file, element or value, and exit status 2, never a
+traceback: a missing or malformed file; an unknown model; an unsupported element (a wrap sphere,
+ellipsoid or torus, another constraint, joint or function type); a body whose mass is not > 0, or
+whose inertia is not symmetric with positive principal moments, or any non-finite number in a
+model; a NaN, non-numeric or beyond-±720° angle; a strength factor outside 0–10; a count that is
+not positive; `--out` into a missing folder; a trial with no frames, or a trial or GRF whose time
+does not increase; a trial missing a coordinate the 4-link posture needs (naming it) or written for another sign
+convention that its names and values do not prove; a hostile or malformed session zip (naming the entry); a bad
+lesson (naming the file and field). An angle outside a coordinate's range is computed and flagged
+(Table 1 reaches 130° hip flexion, gait2354 stops at 120°). A posture past the paper's 90°
+lumbar-flexion constraint is computed and marked `valid: false`. A muscle name that is not the model's
+gets the nearest names: `--muscle soleus` answers `nearest: soleus_r`.
+"""
+
 
 def subcommands(ap: argparse.ArgumentParser) -> dict[str, tuple[str, argparse.ArgumentParser]]:
     """{name: (one-line help, parser)} in the order the parser lists them; serve's own parser for serve."""
@@ -69,6 +90,7 @@ def page() -> str:
         if name in EXAMPLES:
             blocks.append(f"```bash\n{PROG} {EXAMPLES[name]}\n```")
         blocks.append("```text\n" + help_text(p) + "\n```")
+    blocks.append(OUTRO.rstrip())
     return "\n\n".join(blocks) + "\n"
 
 
