@@ -135,3 +135,17 @@ def test_the_loose_notes_are_gone_and_every_page_is_in_the_nav():
     nav = (ROOT / "mkdocs.yml").read_text()
     assert [p.name for p in PAGES if f" {p.name}" not in nav] == []
     assert "contributions.md" in nav
+
+
+def test_the_tours_folder_table_is_the_panels_order():
+    from explorer.app.tab import FOLDERS
+
+    text = (DOCS / "explorer.md").read_text().split("## The folders, in the order of the three uses", 1)[1].split("\n## ", 1)[0]
+    rows = [r.split("|")[1:3] for r in text.splitlines() if r.startswith("| ") and not r.startswith("| use")]
+    uses, folders, use = [], [], None
+    for u, f in rows:
+        use = u.strip(" *") or use
+        uses.append(use)
+        folders.append(f.strip())
+    assert folders == [f for group in FOLDERS.values() for f in group]
+    assert [u for u in dict.fromkeys(uses)] == list(FOLDERS)
