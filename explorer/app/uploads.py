@@ -96,10 +96,21 @@ def _context():
     with _ctx_lock:
         if _ctx is None:
             _ctx = multiprocessing.get_context("forkserver")
+            _same_package_in_children()
             # the readers fork from a process that holds the explorer and its compiled loops already
             _ctx.set_forkserver_preload(["explorer.app.uploads", "explorer.dynamics.warm"])
             _short_socket_folder()
         return _ctx
+
+
+def _same_package_in_children():
+    """The forkserver is a fresh interpreter, and Python 3.11's does not take the server's sys.path: a child
+    would import whichever `explorer` its default path finds (an installed copy, not the checkout launch.py
+    runs from). This package's folder goes first on PYTHONPATH for the processes started from here."""
+    root = str(Path(__file__).resolve().parents[2])
+    paths = [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p]
+    if paths[:1] != [root]:
+        os.environ["PYTHONPATH"] = os.pathsep.join([root, *(p for p in paths if p != root)])
 
 
 def _short_socket_folder():

@@ -218,3 +218,22 @@ def test_an_upload_is_read_under_a_temp_folder_too_long_for_a_socket(tmp_path):
     out = subprocess.run([sys.executable, "-c", code, str(deep)], capture_output=True, text=True, timeout=240)
     assert out.returncode == 0, out.stderr[-800:]
     assert int(out.stdout.split()[-1]) == len(explorer.read_osim(bundled_osim("gait2354")).muscles)
+
+
+def test_the_readers_import_the_same_explorer_as_the_server(tmp_path):
+    """A server run from a checkout (launch.py puts it on sys.path) reads uploads with that checkout's code,
+    not with another `explorer` the default path would find (Python 3.11's forkserver ignores sys.path)."""
+    import os
+    import subprocess
+    import sys
+
+    from tests.support import ROOT
+
+    code = (f"import sys; sys.path.insert(0, {str(ROOT)!r})\n"
+            "from explorer.app import uploads\n"
+            "with uploads._context().Pool(1) as pool:\n"
+            "    print(pool.apply(eval, (\"__import__('explorer').__file__\",)))\n")
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=240, cwd=tmp_path, env=env)
+    assert out.returncode == 0, out.stderr[-800:]
+    assert out.stdout.split()[-1] == str(ROOT / "explorer" / "__init__.py")
