@@ -16,7 +16,7 @@ def test_every_public_name_exists():
 
 
 def test_the_unreleased_flat_names_are_gone():
-    for name in ("trial", "opensim3d", "model", "posture", "grid", "cli"):
+    for name in ("trial", "opensim3d", "model", "posture", "grid", "bench"):  # (explorer.cli is a real package)
         with pytest.raises(AttributeError, match=f"no attribute '{name}'"):
             getattr(explorer, name)
 
