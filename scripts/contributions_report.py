@@ -102,9 +102,15 @@ The potentials say what a muscle *could* do per newton. Along a recording, `expl
 muscle *did*: its force, and its contribution to lifting the body (support) and moving it forward (progression),
 from the kinematics alone, without force plates, in well under a second.
 
+```text
+explorer contributions TRIAL [--model M | --session DIR] [--bilateral] [--pivot B|C|T] [--json] [--out F.csv]
+                       [--figure F.png|svg|pdf] [--forces F.sto] [--exponent P] [--grf GRF.mot] [--muscles NAME ...]
 ```
-explorer contributions assets/trials/opencap_sts_mocap.mot [--model M | --session DIR] [--bilateral] [--pivot B|C|T]
-                       [--json] [--out F.csv] [--figure F.png|svg|pdf] [--forces F.sto] [--exponent P] [--grf GRF.mot]
+
+```bash
+explorer contributions assets/trials/opencap_sts_mocap.mot --figure contributions.png
+explorer contributions STS1 --session assets/sessions/OpenCapData_example --bilateral --json
+explorer contributions assets/trials/subject01_walk1_ik.mot --model assets/osim/subject01_simbody.osim --forces assets/forces/subject01_walk1_CMC_Actuation_force.sto
 ```
 
 In Python, `mc = explorer.muscle_contributions(model, "STS1.mot")` returns arrays (`mc.pivot.forces` (T, M) N,

@@ -10,9 +10,8 @@ import threading
 
 import numpy as np
 
-from explorer import uploads
 from explorer.analyses.quantities import TRIAL_QUANTITIES
-from explorer.app import exports_folder
+from explorer.app import exports_folder, uploads
 from explorer.app.jobs import Quiet
 from explorer.app.upload_answers import answer_uploads
 from explorer.figures import charts

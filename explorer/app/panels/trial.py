@@ -12,8 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from explorer import uploads
-from explorer.app import gui_images, sessions
+from explorer.app import gui_images, sessions, uploads
 from explorer.app.generic_overlay import GENERIC, GenericOverlay
 from explorer.app.jobs import Quiet, one_at_a_time
 from explorer.app.upload_answers import answer_uploads
