@@ -22,6 +22,19 @@ def plot(mc, names: list[str] | None = None, title: str = "", size=(6.0, 5.4), d
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
+    fig = Figure(figsize=size, dpi=dpi)
+    FigureCanvasAgg(fig)
+    axs = fig.subplots(2, 1, sharex=True)
+    handles, labels = draw(axs, mc, names)
+    axs[0].set_title(title, fontsize=9)
+    fig.legend(handles, labels, loc="lower center", ncol=4, fontsize=6.5, frameon=False)
+    fig.tight_layout(rect=(0, 0.03 * ((len(labels) + 3) // 4), 1, 1))
+    return fig
+
+
+def draw(axs, mc, names: list[str] | None = None, label_size: float = 8, tick_size: float = 7):
+    """The chart on two axes (support, progression) sharing x; returns the legend's (handles, labels) for the
+    caller to place (plot: below the chart; the subject report: above it)."""
     names = list(names or default_curves(mc))
     curves = rise_curves(mc, names)  # (K, 2, C, P)
     k = len(curves)
@@ -32,9 +45,6 @@ def plot(mc, names: list[str] | None = None, title: str = "", size=(6.0, 5.4), d
         sd = np.nanstd(curves, axis=0, ddof=1) if k > 1 else np.zeros_like(mean)
     reserve = np.abs(np.nan_to_num(np.where(mc.computed[:, None], mc.pivot.reserves, 0.0))).max(axis=1)
     flagged = rise_curves_of(mc, reserve > RESERVE_FLAG_NM)
-    fig = Figure(figsize=size, dpi=dpi)
-    FigureCanvasAgg(fig)
-    axs = fig.subplots(2, 1, sharex=True)
     for q, (ax, label) in enumerate(zip(axs, ("Support", "Progression"))):
         for c, name in enumerate(names):
             color = "#555555" if name == "gravity" else COLORS[c % len(COLORS)]
@@ -45,16 +55,13 @@ def plot(mc, names: list[str] | None = None, title: str = "", size=(6.0, 5.4), d
             ax.fill_between(x, 0, 1, where=flagged, transform=ax.get_xaxis_transform(), color="#f0a000", alpha=0.15,
                             lw=0, label="reserve > 1 N m" if q == 0 else None)
         ax.axhline(0, color="k", lw=0.6)
-        ax.set_ylabel(f"{label}\n(m s\u207b\u00b2)", fontsize=8)
+        ax.set_ylabel(f"{label}\n(m s\u207b\u00b2)", fontsize=label_size)
         ax.grid(alpha=0.3)
-        ax.tick_params(labelsize=7)
+        ax.tick_params(labelsize=tick_size)
         ax.set_xlim(0, 100)
-    axs[1].set_xlabel(f"% of seat-off to standing (mean \u00b1 SD of {k} rises); forces: {mc.forces_source}", fontsize=8)
-    axs[0].set_title(title, fontsize=9)
-    handles, labels = axs[0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="lower center", ncol=4, fontsize=6.5, frameon=False)
-    fig.tight_layout(rect=(0, 0.03 * ((len(labels) + 3) // 4), 1, 1))
-    return fig
+    axs[1].set_xlabel(f"% of seat-off to standing (mean \u00b1 SD of {k} rises); forces: {mc.forces_source}",
+                      fontsize=label_size)
+    return axs[0].get_legend_handles_labels()
 
 
 def rise_curves_of(mc, mask: np.ndarray, points: int = 101) -> np.ndarray:
