@@ -1,5 +1,6 @@
 """A subject report (trials.subject_report) drawn: a PDF of A4 pages (matplotlib PdfPages: the subject,
-then one page per sit-to-stand trial) or one HTML file (the same sections, figures inline as SVG).
+then per sit-to-stand trial its page and its contributions page, figures.report_contributions) or one
+HTML file (the same sections, figures inline as SVG).
 Type is at least 8 pt on the page, so the printed pages read."""
 
 from __future__ import annotations
@@ -11,6 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from explorer.errors import InputError
+from explorer.figures import report_contributions as rc
 from explorer.trials.subject_report import SubjectReport, TrialReport, lever_rows
 
 A4 = (8.27, 11.69)  # inches
@@ -42,9 +44,13 @@ def subject_lines(rep: SubjectReport) -> list[tuple[str, str]]:
     return rows
 
 
+TRIAL_HEAD = ["file", "frames", "rate (Hz)", "sit-to-stand", "rises", "contributions"]
+
+
 def trial_summary_rows(rep: SubjectReport) -> list[list[str]]:
     return [[t.file, str(t.frames), _f(t.rate_hz, "{:.4g}"), "yes" if t.sit_to_stand else "no",
-             str(len(t.rises))] for t in rep.trials]
+             str(len(t.rises)), "yes" if t.contributions is not None else f"none: {t.contributions_note}"]
+            for t in rep.trials]
 
 
 def rise_rows(t: TrialReport) -> list[list[str]]:
@@ -146,8 +152,7 @@ def _summary_page(rep: SubjectReport):
     y = _text(fig, 0.95, f"Subject report: {rep.session}", 16, weight="bold") - 0.01
     y = _table(fig, y, [], [[a, b] for a, b in subject_lines(rep)], widths=[0.2, 0.8], size=9) - 0.03
     y = _text(fig, y, "Trials", 12, weight="bold")
-    y = _table(fig, y, ["file", "frames", "rate (Hz)", "sit-to-stand", "rises"], trial_summary_rows(rep),
-               widths=[0.4, 0.15, 0.15, 0.15, 0.15], size=9) - 0.03
+    y = _table(fig, y, TRIAL_HEAD, trial_summary_rows(rep), widths=[0.24, 0.1, 0.11, 0.13, 0.08, 0.34], size=9) - 0.03
     rows = scaling_rows(rep)
     if rows:
         n = sum(len(t.rises) for t in rep.trials)
@@ -170,6 +175,8 @@ def _about(rep: SubjectReport) -> list[str]:
         "the whole-body COM with the hip at its height and the trunk and pelvis as they were; pelvis 5\u00b0",
         "more anterior with the body held (the paper's Figure 3). Change in 10\u207b\u00b3 m s\u207b\u00b2 N\u207b\u00b9 and in % of",
         "the support at seat-off. Before seat-off the chair may carry weight: the potentials assume it does not.",
+        "Contributions (the page after each trial's): what each muscle did from seat-off to standing, its force by",
+        "static optimization on the same chain times its potential, m s\u207b\u00b2; reserves and closure beside them.",
     ]
 
 
@@ -202,7 +209,12 @@ def write_pdf(rep: SubjectReport, path: str | Path) -> int:
     """Write the report as a PDF; returns the number of pages."""
     from matplotlib.backends.backend_pdf import PdfPages
 
-    pages = [_summary_page(rep)] + [_trial_page(rep, t) for t in rep.trials if t.figure4 is not None]
+    pages = [_summary_page(rep)]
+    for t in rep.trials:
+        if t.figure4 is not None:
+            pages.append(_trial_page(rep, t))
+        if t.contributions is not None:
+            pages.append(rc.page(rep, t, _text, _table))
     with PdfPages(path, metadata={"Title": f"Subject report: {rep.session}"}) as pdf:
         for fig in pages:
             pdf.savefig(fig)
@@ -237,7 +249,7 @@ def write_html(rep: SubjectReport, path: str | Path) -> None:
              "section{page-break-after:always}</style></head><body>",
              f"<section id='subject'><h1>Subject report: {html.escape(rep.session)}</h1>",
              _html_table(["", ""], subject_lines(rep)), "<h2>Trials</h2>",
-             _html_table(["file", "frames", "rate (Hz)", "sit-to-stand", "rises"], trial_summary_rows(rep)),
+             _html_table(TRIAL_HEAD, trial_summary_rows(rep)),
              *(["<h2>The subject against the generic model at its seat-off postures</h2>",
                 _html_table(["muscle", "subject", "generic", "difference", "share"], scaling_rows(rep))]
                if scaling_rows(rep) else []),
@@ -250,6 +262,8 @@ def write_html(rep: SubjectReport, path: str | Path) -> None:
                   "<h3>Figure 4, subject and generic model</h3>", _svg(t, rep.generic.family),
                   f"<h3>The paper's two levers at the seat-off postures ({UNIT})</h3>",
                   _html_table(*lever_table(t, t.levers_generic is not None)), "</section>"]
+        if t.contributions is not None:
+            parts.append(rc.section(rep, t, _html_table))
     Path(path).write_text("".join(parts) + "</body></html>", encoding="utf-8")
 
 
@@ -262,6 +276,12 @@ def write(rep: SubjectReport, path: str | Path) -> str:
         raise InputError(f"--out {path}: its folder {str(path.parent)!r} does not exist")
     if path.suffix.lower() == ".pdf":
         n = write_pdf(rep, path)
-        return f"{path}: {n} pages (the subject, {n - 1} sit-to-stand trial{'s' if n != 2 else ''})"
+        return f"{path}: {n} pages (the subject, {_trials_said(rep)})"
     write_html(rep, path)
-    return f"{path}: the subject and {sum(t.figure4 is not None for t in rep.trials)} sit-to-stand trial section(s)"
+    return f"{path}: the subject and {_trials_said(rep)}"
+
+
+def _trials_said(rep: SubjectReport) -> str:
+    k = sum(t.figure4 is not None for t in rep.trials)
+    c = sum(t.contributions is not None for t in rep.trials)
+    return f"{k} sit-to-stand trial{'s' if k != 1 else ''}, {c} with a contributions page"
