@@ -75,7 +75,8 @@ def add_table_columns(table, cmp):
 
 def add_report_parser(sub) -> None:
     rp = sub.add_parser("report", help="a subject report of an OpenCap session: the subject, each trial's rises and "
-                        "phases, Figure 4 beside the generic model, the paper's two levers at seat-off (PDF or HTML)")
+                        "phases, Figure 4 beside the generic model, the paper's two levers at seat-off, what each muscle did "
+                        "(forces and contributions over the rises) (PDF or HTML)")
     rp.add_argument("session", type=Path, metavar="DIR", help="an OpenCap session folder or its .zip")
     rp.add_argument("--out", type=Path, required=True, metavar="FILE.pdf|FILE.html")
     rp.add_argument("--pivot", choices=["B", "C", "T"], default="B", help="joint 0 at B (default), heel C or toe T")

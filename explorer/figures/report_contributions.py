@@ -33,7 +33,7 @@ def about(rep: SubjectReport, t: TrialReport) -> str:
          f"({legs}) built from this subject's model ({rep.model_name}, {rep.mass_kg:.2f} kg): from the kinematics "
          f"alone, not force plates. A muscle's contribution is its potential \u00d7 its force (right leg), {MS2}.")
     if o.welded_foot:
-        s += " With the report's welded-foot option too: these are the chain on its pivot (the floor's moment included)."
+        s += " Not the welded-foot chain the report's option asks for: `explorer contributions --json` gives it beside."
     return s
 
 
@@ -83,13 +83,15 @@ def page(rep: SubjectReport, t: TrialReport, text, table):
     c = t.contributions
     fig = Figure(figsize=(8.27, 11.69))
     y = text(fig, 0.965, title(t), 14, weight="bold")
-    y = text(fig, y, textwrap.fill(about(rep, t), WRAP), 8.5, linespacing=1.5) - 0.055
-    axs = [fig.add_axes((0.12, y - 0.14, 0.83, 0.14)), fig.add_axes((0.12, y - 0.3, 0.83, 0.14))]
+    about_text = textwrap.fill(about(rep, t), WRAP)
+    y = text(fig, y, about_text, 8.5, linespacing=1.5) - 0.055
+    h = 0.14 - 0.009 * max(0, about_text.count("\n") - 3)  # a longer paragraph: a lower chart, the page unchanged
+    axs = [fig.add_axes((0.12, y - h, 0.83, h)), fig.add_axes((0.12, y - 2 * h - 0.02, 0.83, h))]
     axs[1].sharex(axs[0])
     axs[0].tick_params(labelbottom=False)
     handles, labels = cf.draw(axs, c.mc, label_size=8.5, tick_size=8)
     axs[0].legend(handles, labels, fontsize=8, ncol=4, loc="lower left", bbox_to_anchor=(0, 1.02), frameon=False)
-    y -= 0.36
+    y -= 2 * h + 0.08
     y = text(fig, y, f"Top muscles and groups, mean \u00b1 SD over the {c.mc.repetitions.count} rises ({MS2})", 11,
              weight="bold")
     y = text(fig, y, "MT: momentum transfer, seat-off to peak dorsiflexion; extension: to standing. Groups: "

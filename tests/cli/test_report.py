@@ -33,6 +33,17 @@ def api():
     return s, out
 
 
+@pytest.fixture(scope="module")
+def sts1_contributions(api):
+    """STS1's contributions with the session's model: the summary over its rises (contribution_report)."""
+    from explorer.trials import contribution_report as cr
+    from explorer.trials.muscle_contributions import muscle_contributions
+
+    s, _ = api
+    mc = muscle_contributions(s.model, s.trials[s.trial_files.index("STS1.mot")])
+    return mc, cr.summary(cr.rise_means(mc))
+
+
 def test_report_pdf(tmp_path, api):
     s, per_trial = api
     out = tmp_path / "report.pdf"
@@ -40,8 +51,9 @@ def test_report_pdf(tmp_path, api):
     assert r.returncode == 0, r.stderr
     sts = [f for f, (reps, _) in per_trial.items() if reps.count]
     pages = len(re.findall(rb"/Type\s*/Page[^s]", out.read_bytes()))
-    assert pages == 1 + len(sts) and "STS1.mot" in sts  # the subject, then one page per sit-to-stand trial
-    assert r.stdout.strip() == f"{out}: {pages} pages (the subject, {len(sts)} sit-to-stand trial{'s' if len(sts) > 1 else ''})"
+    # the subject, then per sit-to-stand trial its page and its contributions page; the squats none
+    assert pages == 1 + 2 * len(sts) and sts == ["STS1.mot"] and "squats1.mot" in per_trial
+    assert r.stdout.strip() == f"{out}: {pages} pages (the subject, 1 sit-to-stand trial, 1 with a contributions page)"
 
 
 def test_report_html_numbers_are_the_apis(tmp_path, api):
@@ -63,6 +75,30 @@ def test_report_html_numbers_are_the_apis(tmp_path, api):
         assert f"<td>{label}</td><td>{base * 1e3:+.3f}</td><td>{feet * 1e3:+.3f} ({100 * feet / abs(base):+.0f} %)</td>" in text
         assert f"{d_tilt[:, c].mean() * 1e3:+.3f}" in text
     assert np.isfinite(eff.feet).all()
+
+
+def test_report_html_contributions_are_the_apis(tmp_path, sts1_contributions):
+    from explorer.trials import contribution_report as cr
+
+    mc, summ = sts1_contributions
+    out = tmp_path / "report.html"
+    assert run("report", str(SESSION), "--out", str(out)).returncode == 0
+    text = out.read_text()
+    assert text.count("class='contributions'") == 1 and "id='STS1-contributions'" in text
+    section = text[text.index("id='STS1-contributions'"):]
+    assert "<td>squats1.mot</td><td>1346</td><td>100</td><td>no</td><td>0</td><td>none: not a sit-to-stand</td>" in text
+    for phase in cr.SUMMARY_PHASES:
+        for q in cr.QUANTITIES:
+            for name, mean, sd in cr.top_muscles(summ, mc.muscles, q, phase, 3):
+                assert f"<td>{name} {mean:+.2f} \u00b1 {sd:.2f}</td>" in section
+    vasti = summ["momentum transfer"]["support"]["vasti"]
+    assert f"<tr><td>group 1</td><td>vasti {vasti['mean']:+.2f} \u00b1 {vasti['sd']:.2f}</td>" in section
+    k = mc.computed
+    peaks = np.abs(mc.pivot.reserves[k]).max(axis=0)
+    assert "<td>reserve peak (N m)</td><td>" + "</td><td>".join(f"{v:.1f}" for v in peaks) + "</td>" in section
+    residual = mc.pivot.contributions.closure_residual[k].max()
+    assert f"Closure residual: max {residual:.1e} m s\u207b\u00b2" in section and residual < 1e-6
+    assert "LaiUhlrich2022_scaled, 72.00 kg" in section and "not force plates" in section
 
 
 def test_report_bad_input(tmp_path):

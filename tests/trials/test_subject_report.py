@@ -59,3 +59,60 @@ def test_lever_rows_are_means_over_the_rises(report):
         assert r["feet_pct"] == pytest.approx(100 * d[:, c].mean() / abs(sts.levers.base[:, c].mean()))
         assert r["generic_support"] == pytest.approx(r["support"] * K, rel=1e-9)
     assert sr.lever_rows(rep.trials[1]) == []
+
+
+@pytest.fixture(scope="module")
+def session():
+    """The bundled OpenCap session's report, and its STS1 computed on its own with the session's model."""
+    from explorer.trials.muscle_contributions import muscle_contributions
+    from explorer.trials.session import EXAMPLE_SESSION, read_session
+
+    s = read_session(EXAMPLE_SESSION)
+    mc = muscle_contributions(s.model, s.trials[s.trial_files.index("STS1.mot")])
+    return s, mc, sr.session_report(EXAMPLE_SESSION)
+
+
+def test_the_sessions_sit_to_stand_has_its_contributions(session):
+    from explorer.analyses.groups import PARTITION
+    from explorer.trials import contribution_report as cr
+
+    s, mc, rep = session
+    by_file = {t.file: t for t in rep.trials}
+    c = by_file["STS1.mot"].contributions
+    assert c is not None and by_file["STS1.mot"].contributions_note == ""
+    assert c.mc.muscles == mc.muscles and c.mc.repetitions.count == mc.repetitions.count == 5
+    summ = cr.summary(cr.rise_means(mc))
+    assert c.summary == summ  # the API's numbers, the session's own model
+    for phase in cr.SUMMARY_PHASES:
+        for q in cr.QUANTITIES:
+            for kind, names in (("muscles", mc.muscles), ("groups", PARTITION)):
+                ranked = sorted(((n, v["mean"], v["sd"]) for n, v in summ[phase][q].items() if n in names),
+                                key=lambda r: -r[1])
+                assert c.top[(phase, q)][kind] == ranked[:sr.TOP_N]
+    assert c.top[("momentum transfer", "support")]["groups"][0][0] == "vasti"
+    k = mc.computed
+    assert c.computed == int(k.sum()) == 434
+    reserves = np.abs(mc.pivot.reserves[k])
+    assert list(c.reserve_peaks) == ["ankle", "knee", "hip"]
+    np.testing.assert_allclose(list(c.reserve_peaks.values()), reserves.max(axis=0))
+    assert list(c.reserve_frames.values()) == list((reserves > 1.0).sum(axis=0))
+    assert c.closure_max == pytest.approx(mc.pivot.contributions.closure_residual[k].max()) and c.closure_max < 1e-6
+    assert c.cop_on_foot_pct == pytest.approx(100 * mc.pivot.floor.on_foot[k].mean())
+
+
+def test_a_trial_that_is_not_a_sit_to_stand_has_none(session, report):
+    _, _, rep = session
+    squat = {t.file: t for t in rep.trials}["squats1.mot"]
+    assert squat.contributions is None and squat.contributions_note == "not a sit-to-stand"
+    sts, squat = report[2].trials  # the heavier generic: the sit-to-stand's computed with the subject's model
+    assert squat.contributions is None and sts.contributions is not None and squat.contributions_note == "not a sit-to-stand"
+
+
+def test_a_sit_to_stand_too_coarse_for_accelerations_says_so(report):
+    sub, trials, _ = report
+    t = trials[0][1]
+    coarse = replace(t, time=t.time[::7], postures=t.postures[::7],
+                     marked=None if t.marked is None else t.marked[::7])  # 14 frames a second: still 5 rises
+    tr_rep = sr.trial_report(sub, None, coarse, "coarse.mot", explorer.Options())
+    assert len(tr_rep.rises) == 5 and tr_rep.figure4 is not None
+    assert tr_rep.contributions is None and "frames per second" in tr_rep.contributions_note
