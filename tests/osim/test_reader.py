@@ -6,6 +6,7 @@ import pytest
 
 import explorer
 from explorer.errors import ModelError
+from explorer.osim import functions
 from explorer.paths import kinematics, muscles
 from tests.support import bundled_osim, opensim_or_skip, random_postures
 from tests.support.synthetic import ZERO, model_xml
@@ -235,7 +236,7 @@ def test_constant_axes_as_scale_writes_them(tmp_path):
     model = explorer.read_osim(_write(tmp_path, text))
     custom = next(j for j in model.joints if j.name == "custom")
     t3 = next(a for a in custom.axes if a.name == "translation3")
-    assert t3.coordinate is None and t3.function == explorer.functions.Constant(0.01 * 2 * 1.5)
+    assert t3.coordinate is None and t3.function == functions.Constant(0.01 * 2 * 1.5)
     assert "rotation3" not in [a.name for a in custom.axes]  # a scaled zero moves nothing: left out
     plain = explorer.read_osim(_write(tmp_path, model_xml(), "plain.osim"))
     q = np.random.default_rng(3).uniform(-1, 1, size=(10, 3))
