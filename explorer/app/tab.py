@@ -71,11 +71,10 @@ class Tab:
         posture, colouring, grid = PosturePanel(gui, s, r), ColouringPanel(gui, s, r), GridViewsPanel(gui, s, r)
         # explore: posture presets, what-if, real trials, capacity and strength
         posture.add_secondary(gui)
-        trial_panel = TrialPanel(gui, s, r, client, trial, grf)
+        whatif, trial_panel = WhatIfPanel(gui, s, r, client), TrialPanel(gui, s, r, client, trial, grf)
         with trial_panel.folder:  # what each muscle did along the trial, inside the Trial folder
             contributions = ContributionsPanel(gui, s, r, client, exports_dir)
-        self.panels = [posture, colouring, grid, WhatIfPanel(gui, s, r, client), trial_panel, contributions,
-                       CapacityPanel(gui, s, r, self.scene)]
+        self.panels = [posture, colouring, grid, whatif, trial_panel, contributions, CapacityPanel(gui, s, r, self.scene)]
         # teach: the classroom (presenter, predict then reveal, class results), lessons and writing one, joints
         if classroom is not None:
             classroom.add_folder(gui)
