@@ -118,6 +118,10 @@ In Python, `mc = explorer.muscle_contributions(model, "STS1.mot")` returns array
 GUI, **Trial › What each muscle did**: *Compute forces and contributions*, then *Colour muscles by* a contribution or
 the force, the chart over the rises, the frame's numbers, exports, and *Forces from a file*.
 
+![Trial › What each muscle did at 1440×900: the muscles coloured by their support contribution during the first rise's momentum transfer (the vasti red), the summary with the closure and the reserves, the chart over the rises](contributions.png)
+
+(`python scripts/screenshot_explorer.py` makes it.)
+
 ## How it is computed
 
 1. **Kinematics.** The sagittal angles θ0..θ3 and pelvic tilt, low-pass filtered as the phase detection filters them

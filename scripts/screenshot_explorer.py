@@ -1,6 +1,7 @@
 #!/usr/bin/env python
 """The README's first-screen screenshot: a fresh load at 1440x900 in headless Chromium, bones shown; and
-docs/follow.png, a student's first screen while a presenter is live ("Follow the presenter" above the sliders).
+docs/follow.png, a student's first screen while a presenter is live ("Follow the presenter" above the sliders);
+docs/contributions.png, Trial > What each muscle did with the muscles coloured by their contribution.
 
     python scripts/screenshot_explorer.py [--out docs/explorer.png] [--model LaiUhlrich2022] [--follow-out docs/follow.png]
 """
@@ -56,11 +57,30 @@ def follow_screenshot(out: str):
             stop_server(p)
 
 
+def contributions_screenshot(out: str):
+    """Trial > What each muscle did, computed, the muscles coloured by their support contribution at a frame of
+    the first rise's momentum transfer (tests/e2e/test_contributions.py's steps)."""
+    import test_contributions as steps  # tests/e2e
+
+    with screenshot_page() as pg:
+        pg.wait_for_function("() => document.body.innerText.includes('pelvic tilt')", timeout=60000)
+        steps.compute(pg)
+        steps.go_to_frame(pg, 70)
+        steps.pick(pg, "potentials (as before)", "Support contribution (trial)")
+        pg.wait_for_timeout(3000)
+        close_notifications(pg)
+        pg.get_by_text("Colour muscles by", exact=True).first.scroll_into_view_if_needed()
+        pg.wait_for_timeout(1500)
+        pg.screenshot(path=out)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser()
     ap.add_argument("--out", default=str(ROOT / "docs" / "explorer.png"))
     ap.add_argument("--model", help="a bundled model other than the default (launch.py --model)")
     ap.add_argument("--follow-out", default=str(ROOT / "docs" / "follow.png"), help="the student's screen ('' for none)")
+    ap.add_argument("--contributions-out", default=str(ROOT / "docs" / "contributions.png"),
+                    help="Trial > What each muscle did, computed ('' for none)")
     a = ap.parse_args(argv)
     with screenshot_page(*(["--model", a.model] if a.model else [])) as pg:
         pg.wait_for_function("() => document.body.innerText.includes('pelvic tilt')", timeout=60000)
@@ -73,6 +93,9 @@ def main(argv=None):
     if a.follow_out:
         follow_screenshot(a.follow_out)
         print(a.follow_out)
+    if a.contributions_out:
+        contributions_screenshot(a.contributions_out)
+        print(a.contributions_out)
 
 
 if __name__ == "__main__":

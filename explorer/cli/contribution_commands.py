@@ -134,7 +134,7 @@ def summary_lines(mc, elapsed_s: float) -> list[str]:
     if k.any():
         use = cr.reserve_use(mc)
         lines.append("reserves (peak; frames over 1 N m; integral): " + ", ".join(
-            f"{name} {u['peak_nm']:.1f} N m; {u['frames_over_threshold']}; {u['integral_nm_s']:.2f} N m s"
+            f"{name} ({cr.JOINTS[name]}) {u['peak_nm']:.1f} N m; {u['frames_over_threshold']}; {u['integral_nm_s']:.2f} N m s"
             for name, u in use.items()))
         fr = mc.pivot.floor
         lines.append(f"floor: centre of pressure between heel and toe in {100 * fr.on_foot[k].mean():.0f} % of the "

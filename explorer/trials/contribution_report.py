@@ -19,6 +19,7 @@ from explorer.trials.phases import EVENTS, PHASES, normalise
 
 QUANTITIES = ("support", "progression")  # rows 1 and 0 of the (.., 2, ..) arrays
 _ROW = {"support": 1, "progression": 0}
+JOINTS = {"theta0": "floor", "theta1": "ankle", "theta2": "knee", "theta3": "hip"}  # what each coordinate's torque turns
 SUMMARY_PHASES = PHASES[1:]  # momentum transfer, extension: the computed part of a rise
 
 

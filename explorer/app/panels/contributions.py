@@ -37,7 +37,7 @@ def summary_markdown(mc) -> str:
         peak = np.abs(np.nan_to_num(mc.pivot.reserves[k])).max(axis=0)
         flag = " \u26a0" if peak.max() > cf.RESERVE_FLAG_NM else ""
         lines.append(f"Closure residual \u2264 {np.nanmax(c.closure_residual[k]):.1e} m/s\u00b2. Reserves (peak){flag}: "
-                     + ", ".join(f"{mc.pivot.coordinates[a]} {p:.1f} N m" for a, p in zip(mc.pivot.actuated, peak)) + ".")
+                     + ", ".join(f"{cr.JOINTS[mc.pivot.coordinates[a]]} {p:.1f} N m" for a, p in zip(mc.pivot.actuated, peak)) + ".")
     lines += [f"_Note: {n}_" for n in mc.notes]
     return "\n\n".join(lines)
 
@@ -53,7 +53,8 @@ def frame_markdown(mc, f: int) -> str:
     fr = p.floor
     return (f"Frame {f + 1}: support **{top(1)}**; progression **{top(0)}** m/s\u00b2 \u00b7 gravity "
             f"{c.gravity[f, 1]:+.2f} \u00b7 floor {c.floor[f, 1]:+.2f} up \u00b7 reserves "
-            + ", ".join(f"{v:+.1f}" for v in p.reserves[f]) + " N m \u00b7 centre of pressure "
+            + ", ".join(f"{cr.JOINTS[p.coordinates[a]]} {v:+.1f}" for a, v in zip(p.actuated, p.reserves[f]))
+            + " N m \u00b7 centre of pressure "
             + (f"{100 * fr.cop_along_foot[f]:.0f} % heel\u2192toe" if fr.on_foot[f] else "**off the foot**")
             + f" \u00b7 closure {c.closure_residual[f]:.1e}")
 
