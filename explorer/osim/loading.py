@@ -48,12 +48,27 @@ def load_model(model: str | Path | None = None) -> Model:
         return from_json(json.loads(path.read_text()), str(path))
     path = Path(key)
     if path.suffix.lower() == ".json":
-        try:
-            return from_json(json.loads(path.read_text()), str(path))
-        except FileNotFoundError:
-            raise ModelError(f"{path}: no such model file") from None
-        except (json.JSONDecodeError, KeyError, TypeError) as e:
-            raise ModelError(f"{path.name}: malformed model file ({e})") from None
+        return read_json_model(path)
     if path.suffix.lower() != ".osim":
         raise ModelError(f"unknown model {key!r}: use {', '.join(BUNDLED)} or a path to an .osim file")
     return read_osim(path)
+
+
+def read_json_model(path: Path) -> Model:
+    """A model in the bundled JSON form; ModelError, one line naming the file, for anything else."""
+    try:
+        raw = path.read_bytes()
+    except FileNotFoundError:
+        raise ModelError(f"{path}: no such model file") from None
+    except OSError as e:
+        raise ModelError(f"{path.name}: cannot be read ({e.strerror or type(e).__name__})") from None
+    try:
+        return from_json(json.loads(raw), str(path))
+    except ModelError as e:  # a function's own refusal ("SimmSpline: ...") named by the file too
+        if str(e).startswith(path.name):
+            raise
+        raise ModelError(f"{path.name}: {str(e).splitlines()[0]}") from None
+    except (ValueError, KeyError, TypeError, AttributeError, IndexError, RecursionError) as e:
+        # a missing or mistyped field deep in the file: json's own message, or the field's name
+        why = str(e).splitlines()[0][:100] if str(e) else ""
+        raise ModelError(f"{path.name}: malformed model file ({type(e).__name__}: {why})") from None

@@ -76,7 +76,8 @@ def read_capped(path: Path, cap: int | None = None) -> bytes:
 
 def read_vtp(path: Path) -> TriMesh:
     """Points and polygons of an ASCII .vtp (a regular file within MAX_MESH_BYTES); polygons are fanned
-    into triangles."""
+    into triangles. ModelError, one line naming the file, for anything else: a number that is not one, a
+    vertex not finite or farther than MAX_COORDINATE, offsets that do not run through the connectivity."""
     path = Path(path)
     data = read_capped(path)
     try:
@@ -92,12 +93,17 @@ def read_vtp(path: Path) -> TriMesh:
             if name is None or da.get("Name") == name:
                 if da.get("format", "ascii") != "ascii":
                     raise ModelError(f"{path.name}: <{parent}> DataArray format {da.get('format')!r} (only ascii is read)")
-                return np.array((da.text or "").split(), dtype=dtype)
+                return _numbers(da.text or "", dtype, f"{path.name}: <{parent}> DataArray {name or ''}".rstrip())
         raise ModelError(f"{path.name}: missing <{parent}> DataArray {name or ''}")
 
-    vertices = array("Points", None, float).reshape(-1, 3)
+    points = array("Points", None, float)
+    if points.size % 3:
+        raise ModelError(f"{path.name}: <Points> holds {points.size} numbers, not x y z triples")
+    vertices = checked_vertices(points.reshape(-1, 3), path.name)
     conn = array("Polys", "connectivity", np.int64)
     offsets = array("Polys", "offsets", np.int64)
+    if len(offsets) and (offsets[0] < 0 or np.any(np.diff(offsets) < 0) or offsets[-1] != len(conn)):
+        raise ModelError(f"{path.name}: <Polys> offsets do not run through the {len(conn)} connectivity entries")
     tris = []
     start = 0
     for end in offsets:
@@ -108,6 +114,36 @@ def read_vtp(path: Path) -> TriMesh:
     if faces.size and (faces.max() >= len(vertices) or faces.min() < 0):
         raise ModelError(f"{path.name}: polygon index out of range")
     return TriMesh(vertices, faces)
+
+
+MAX_COORDINATE = 1e6  # a vertex farther than this from its body's origin (m, or mm scaled by 0.001) is no bone's
+
+
+def _numbers(text: str, dtype, where: str) -> np.ndarray:
+    """The whitespace-separated numbers of a DataArray, or ModelError naming the first that is not one."""
+    tokens = text.split()
+    try:
+        return np.array(tokens, dtype=dtype)
+    except (ValueError, OverflowError):
+        bad = next((t for t in tokens if not _is(t, dtype)), "")
+        raise ModelError(f"{where}: {bad[:20]!r} is not {'a number' if dtype is float else 'an index'}") from None
+
+
+def _is(token: str, dtype) -> bool:
+    try:
+        np.array([token], dtype=dtype)
+        return True
+    except (ValueError, OverflowError):
+        return False
+
+
+def checked_vertices(vertices: np.ndarray, where: str) -> np.ndarray:
+    """`vertices`, or ModelError if one is not finite or lies farther than MAX_COORDINATE."""
+    bad = ~np.isfinite(vertices) | (np.abs(np.nan_to_num(vertices, nan=0.0)) > MAX_COORDINATE)
+    if bad.any():
+        i = int(np.argwhere(bad)[0][0])
+        raise ModelError(f"{where}: vertex {i} is {vertices[i].tolist()}: not finite, or farther than {MAX_COORDINATE:g}")
+    return vertices
 
 
 def save_npz(mesh: TriMesh, path: Path) -> None:
@@ -162,5 +198,14 @@ def body_meshes(model: Model, body: str, notes: list | None = None) -> list[TriM
                 raise
             notes.append(f"{body}: {str(e).splitlines()[0]} (skipped)")
             continue
-        out.append(TriMesh(mesh.vertices * np.asarray(m.scale), mesh.faces))
+        try:
+            with np.errstate(over="ignore", invalid="ignore"):  # a scale of 1e308: refused just below
+                scaled = mesh.vertices * np.asarray(m.scale)
+            vertices = checked_vertices(scaled, f"mesh {m.file!r} scaled by {list(m.scale)}")
+        except ModelError as e:
+            if notes is None:
+                raise
+            notes.append(f"{body}: {e} (skipped)")
+            continue
+        out.append(TriMesh(vertices, mesh.faces))
     return out

@@ -10,6 +10,16 @@ from explorer.errors import ModelError
 from explorer.osim.model import Model
 
 
+# Magnitudes no musculoskeletal model reaches: a value beyond them is a damaged file, refused where it is
+# read (past them the 4-link dynamics overflows, or its mass matrix loses its positive definiteness).
+MAX_LENGTH_M = 100.0  # offsets, mass centres, path points, wrap cylinders, coordinate translations
+MAX_MASS_KG = 1e4
+MAX_INERTIA = 1e4  # kg m^2
+MAX_FORCE_N = 1e6  # a muscle's max_isometric_force
+MAX_FUNCTION = 1e4  # knots and coefficients of a joint's or a moving point's function (rad or m)
+MAX_GRAVITY = 1e3  # m s^-2
+
+
 def validate(model: Model) -> Model:
     """Refuse a model no body could have (returns it unchanged otherwise): every number finite,
     every body's mass >= 0 (a massless body OpenSim 4.6 loads: the Soccer Kick model's swivel; a
@@ -20,15 +30,29 @@ def validate(model: Model) -> Model:
 
     def finite(where: str, *values) -> None:
         for v in values:
-            a = np.asarray(v, dtype=float)
+            try:
+                a = np.asarray(v, dtype=float)
+            except (OverflowError, TypeError, ValueError):  # a JSON form's 10**400, a string or a list of lists
+                raise ModelError(f"{src}: {where}: {str(v)[:40]!r} is not a finite number") from None
             if not np.all(np.isfinite(a)):
                 raise ModelError(f"{src}: {where}: non-finite value {np.round(a, 6).tolist()}")
 
+    def bounded(where: str, limit: float, unit: str, *values) -> None:
+        finite(where, *values)
+        for v in values:
+            a = np.asarray(v, dtype=float)
+            if a.size and np.abs(a).max() > limit:
+                raise ModelError(f"{src}: {where}: {_shown(a)} {unit}, beyond the +-{limit:g} {unit} of any body")
+
+    bounded("gravity", MAX_GRAVITY, "m/s^2", model.gravity)
     for b in model.bodies.values():
         where = f"Body {b.name!r}"
-        finite(f"{where} mass", b.mass)
-        finite(f"{where} mass_center", b.mass_center)
-        finite(f"{where} inertia", b.inertia)
+        bounded(f"{where} mass", MAX_MASS_KG, "kg", b.mass)
+        bounded(f"{where} mass_center", MAX_LENGTH_M, "m", b.mass_center)
+        bounded(f"{where} inertia", MAX_INERTIA, "kg m^2", b.inertia)
+        for w in b.wrap_objects:
+            bounded(f"{where} wrap object {w.name!r}", MAX_LENGTH_M, "m", w.radius, w.length, w.translation)
+            finite(f"{where} wrap object {w.name!r}", w.rotation)
         if b.mass < 0:
             raise ModelError(f"{src}: {where}: mass {b.mass:g} kg, must not be negative")
         inertia = np.asarray(b.inertia, dtype=float)
@@ -44,18 +68,34 @@ def validate(model: Model) -> Model:
         # models') carry one (0.0001, 0.0002, 0.001 kg m^2).
     for c in model.coordinates.values():
         finite(f"Coordinate {c.name!r}", c.default, c.range)
+        if c.rotational:
+            bounded(f"Coordinate {c.name!r} default_value", MAX_FUNCTION, "rad", c.default)
+        else:
+            bounded(f"Coordinate {c.name!r} default_value", MAX_LENGTH_M, "m", c.default)
     for j in model.joints:
-        finite(f"Joint {j.name!r}", j.parent_offset, j.parent_orientation, j.child_offset, j.child_orientation)
+        bounded(f"Joint {j.name!r} offset", MAX_LENGTH_M, "m", j.parent_offset, j.child_offset)
+        finite(f"Joint {j.name!r}", j.parent_orientation, j.child_orientation)
         for a in j.axes:
-            finite(f"Joint {j.name!r} {a.name}", a.axis, *_function_numbers(a.function))
+            finite(f"Joint {j.name!r} {a.name}", a.axis)
+            bounded(f"Joint {j.name!r} {a.name} function", MAX_FUNCTION, "(rad or m)", *_function_numbers(a.function))
+    for k in model.constraints:
+        bounded(f"Constraint {k.name!r} function", MAX_FUNCTION, "(rad or m)", k.scale_factor, *_function_numbers(k.function))
     for m in model.muscles:
-        finite(f"Muscle {m.name!r}", m.max_isometric_force, m.optimal_fiber_length, m.tendon_slack_length,
-               m.pennation_angle)
+        where = f"Muscle {m.name!r}"
+        bounded(f"{where} max_isometric_force", MAX_FORCE_N, "N", m.max_isometric_force)
+        bounded(f"{where} fibre and tendon lengths", MAX_LENGTH_M, "m", m.optimal_fiber_length, m.tendon_slack_length)
+        finite(where, m.pennation_angle)
         for p in m.points:
-            finite(f"Muscle {m.name!r} point {p.name!r}", p.location, *(p.condition[1:] if p.condition else ()))
+            bounded(f"{where} point {p.name!r}", MAX_LENGTH_M, "m", p.location)
+            finite(f"{where} point {p.name!r}", *(p.condition[1:] if p.condition else ()))
             for _, f in p.moving or ():
-                finite(f"Muscle {m.name!r} point {p.name!r}", *_function_numbers(f))
+                bounded(f"{where} point {p.name!r} function", MAX_FUNCTION, "(rad or m)", *_function_numbers(f))
     return model
+
+
+def _shown(a: np.ndarray) -> str:
+    """The largest value of `a` by magnitude, as the file would write it."""
+    return f"{a.reshape(-1)[np.abs(a).argmax()]:g}"
 
 
 def _function_numbers(f) -> list:

@@ -9,16 +9,16 @@ states a number the model does not give.
 from __future__ import annotations
 
 import json
+import math
 import re
 from dataclasses import dataclass
 from pathlib import Path
-
-import numpy as np
 
 from explorer.analyses.joint_accelerations import JOINTS
 from explorer.analyses.quantities import QUANTITIES
 from explorer.dynamics.contact import PIVOTS
 from explorer.dynamics.evaluation import Options
+from explorer.dynamics.posture import MAX_ANGLE_DEG
 from explorer.errors import InputError
 from explorer.osim.loading import ASSETS
 
@@ -31,6 +31,7 @@ OPTION_KEYS = {"pivot", "bilateral", "welded_foot"}
 PREDICT_KEYS = {"question", "quantity", "answer"}
 ANSWERS = ("largest", "smallest")
 MAX_BYTES = 1 << 20
+MAX_CAMERA_M = 1e3  # a camera farther than this from the figure (m) shows nothing
 
 # Caption placeholder fields: every quantity of the registry by its key (support, moment_arm_knee,
 # support_capacity, ...; in its display unit), `accel_<joint>` for induced_acceleration_<joint>, and the
@@ -105,10 +106,22 @@ def _posture(v, where: str, previous) -> tuple[float, ...]:
         x = v.get(k, 0.0 if k == "theta0" else None)
         if x is None:
             raise LessonError(f"{where}.{k}: missing")
-        if isinstance(x, bool) or not isinstance(x, (int, float)) or not np.isfinite(x):
+        if not _finite(x):
             raise LessonError(f"{where}.{k}: {x!r} is not a finite number of degrees"[:200])
+        if abs(x) > MAX_ANGLE_DEG:
+            raise LessonError(f"{where}.{k}: {x:g} deg, beyond +-{MAX_ANGLE_DEG:g} deg")
         out.append(float(x))
     return tuple(out)
+
+
+def _finite(x) -> bool:
+    """A number (not a bool) that a float holds and that is finite (YAML reads 1e400 as inf, 10**400 as an int)."""
+    if isinstance(x, bool) or not isinstance(x, (int, float)):
+        return False
+    try:
+        return math.isfinite(float(x))
+    except OverflowError:
+        return False
 
 
 def _options(v, where: str, previous: Options) -> Options:
@@ -137,10 +150,9 @@ def camera_of(v, where: str) -> tuple:
     out = []
     for k in CAMERA_KEYS:
         x = v.get(k, (0.0, 1.0, 0.0) if k == "up" else None)
-        ok = isinstance(x, (list, tuple)) and len(x) == 3 and all(
-            isinstance(c, (int, float)) and not isinstance(c, bool) and np.isfinite(c) for c in x)
+        ok = isinstance(x, (list, tuple)) and len(x) == 3 and all(_finite(c) and abs(c) <= MAX_CAMERA_M for c in x)
         if not ok:
-            raise LessonError(f"{where}.{k}: {x!r} is not 3 finite numbers (m)"[:200])
+            raise LessonError(f"{where}.{k}: {x!r} is not 3 finite numbers (m, within +-{MAX_CAMERA_M:g})"[:200])
         out.append(tuple(float(c) for c in x))
     return tuple(out)
 
@@ -230,7 +242,13 @@ def loads(raw: bytes | str, name: str = "<lesson>", json_only: bool = False) -> 
         else:
             import yaml
 
+            if any(isinstance(ev, yaml.AliasEvent) for ev in yaml.parse(text, Loader=yaml.SafeLoader)):
+                raise LessonError(f"{name}: YAML aliases (*name) are not accepted: write each value out")
             data = yaml.safe_load(text)
+    except LessonError:
+        raise
+    except RecursionError:
+        raise LessonError(f"{name}: nested too deeply to be a lesson") from None
     except json.JSONDecodeError as e:
         raise LessonError(f"{name}: line {e.lineno}: not valid JSON ({e.msg})") from None
     except Exception as e:  # yaml.YAMLError: its mark names the line

@@ -140,10 +140,18 @@ def _positive(meta: dict, key: str, where: str, notes: list) -> float | None:
     if key not in meta or meta[key] is None:
         return None
     v = meta[key]
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not _finite(v) or v <= 0:
         notes.append(f"{METADATA}: {key} {str(v)[:40]!r} is not a positive number (ignored)")
         return None
     return float(v)
+
+
+def _finite(v) -> bool:
+    """A float or int a float can hold, finite (YAML reads 10**400 as an int, 1e400 as inf)."""
+    try:
+        return math.isfinite(float(v))
+    except OverflowError:
+        return False
 
 
 def _the_model(folder: Path, meta: dict, where: str) -> Path:

@@ -120,11 +120,16 @@ def read_sagittal_csv(path: str | Path) -> Trial:
     try:
         values = table[cols].to_numpy(dtype=float)
         time = table["time"].to_numpy(dtype=float)
-    except ValueError:
+    except (ValueError, TypeError):
         raise InputError(f"{path.name}: a non-numeric angle or time") from None
     _check_time(time, path.name)
     postures = as_postures(values, where=path.name)
-    marked = table["momentum_transfer"].to_numpy(dtype=float) > 0.5 if "momentum_transfer" in table.columns else None
+    marked = None
+    if "momentum_transfer" in table.columns:
+        try:
+            marked = table["momentum_transfer"].to_numpy(dtype=float) > 0.5
+        except (ValueError, TypeError):
+            raise InputError(f"{path.name}: a non-numeric momentum_transfer value (0 or 1)") from None
     return Trial(path.stem, time, postures, marked, "momentum transfer" if marked is not None else "")
 
 
