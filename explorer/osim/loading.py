@@ -56,19 +56,17 @@ def load_model(model: str | Path | None = None) -> Model:
 
 def read_json_model(path: Path) -> Model:
     """A model in the bundled JSON form; ModelError, one line naming the file, for anything else."""
-    try:
-        raw = path.read_bytes()
-    except FileNotFoundError:
-        raise ModelError(f"{path}: no such model file") from None
-    except OSError as e:
-        raise ModelError(f"{path.name}: cannot be read ({e.strerror or type(e).__name__})") from None
+    from explorer.files import read_capped
+    from explorer.osim.reader import MAX_OSIM_BYTES
+
+    raw = read_capped(path, ModelError, MAX_OSIM_BYTES, missing="no such model file")
     try:
         return from_json(json.loads(raw), str(path))
     except ModelError as e:  # a function's own refusal ("SimmSpline: ...") named by the file too
         if str(e).startswith(path.name):
             raise
         raise ModelError(f"{path.name}: {str(e).splitlines()[0]}") from None
-    except (ValueError, KeyError, TypeError, AttributeError, IndexError, RecursionError) as e:
+    except (ValueError, KeyError, TypeError, AttributeError, IndexError, OverflowError, RecursionError) as e:
         # a missing or mistyped field deep in the file: json's own message, or the field's name
         why = str(e).splitlines()[0][:100] if str(e) else ""
         raise ModelError(f"{path.name}: malformed model file ({type(e).__name__}: {why})") from None

@@ -15,6 +15,7 @@ import numpy as np
 from defusedxml import ElementTree as SafeET  # refuses entity expansion and external entities
 
 from explorer.errors import ModelError
+from explorer.files import read_capped
 from explorer.osim import format3
 from explorer.osim import functions as fn
 from explorer.osim import joints as osim_joints
@@ -26,6 +27,9 @@ _FUNCTION_TAGS = {"Constant", "LinearFunction", "SimmSpline", "NaturalCubicSplin
                   "PiecewiseLinearFunction", "MultiplierFunction", "PolynomialFunction"}
 _SCOPED_TAG = re.compile(rb"(</?[A-Za-z_][\w.-]*)::")
 _QUADRANTS = {"all", "x", "+x", "-x", "y", "+y", "-y", "z", "+z", "-z"}
+MAX_OSIM_BYTES = 32 * 2**20  # the bundled models are 0.4-0.9 MB (a session zip's cap for an .osim)
+MAX_BODIES = 2_000  # bodies, joints; a full-body model with hands has a few hundred
+MAX_FORCES = 10_000  # ForceSet elements; the largest models have a few hundred muscles
 
 
 class _Reader(MuscleReading):
@@ -105,12 +109,11 @@ class _Reader(MuscleReading):
         return fn.gcv_spline(x, y, int(half))
 
     def read(self) -> Model:
+        data = read_capped(self.path, ModelError, MAX_OSIM_BYTES, missing="no such model file")
         try:
             # OpenSim writes some nested property names with C++ scope (HuntCrossleyForce::ContactParametersSet),
             # which its own parser takes and a namespace-aware XML parser does not: spelt A__B here, read as before.
-            root = SafeET.fromstring(_SCOPED_TAG.sub(rb"\1__", self.path.read_bytes()))
-        except FileNotFoundError:
-            raise ModelError(f"{self.path}: no such model file") from None
+            root = SafeET.fromstring(_SCOPED_TAG.sub(rb"\1__", data))
         except SafeET.ParseError as e:
             raise ModelError(f"{self.path.name}: not well-formed XML ({e})") from None
         except Exception as e:  # defusedxml's entity refusals and the like
@@ -122,6 +125,7 @@ class _Reader(MuscleReading):
         if not version.isdigit() or int(version) < format3.OLDEST:
             raise self.fail(f"OpenSimDocument Version={version!r}: only format {format3.OLDEST}+ (OpenSim 2.3 and later) "
                             f"is read; open it in OpenSim 4 and save it again")
+        self.counted(model_el)
         format3.rename_old_types(model_el)
         if int(version) < 40000:
             format3.upgrade(model_el, self.fail)  # the 3.x layout rewritten into 4.x's, as OpenSim does on load
@@ -133,6 +137,16 @@ class _Reader(MuscleReading):
         gravity = self.floats(model_el, "gravity", "Model", 3, "0 -9.80665 0")
         return Model(model_el.get("name", self.path.stem), str(self.path), bodies, joints, coordinates, muscles, gravity,
                      constraints, ignored_forces=ignored)
+
+    def counted(self, model_el) -> None:
+        """A model of more bodies, joints or forces than any musculoskeletal model has (10^5 muscles, a
+        10^4-deep chain of bodies) is refused before a single one is read."""
+        for what, paths, most in (("bodies", ("BodySet/objects/Body",), MAX_BODIES),
+                                  ("joints", ("JointSet/objects/*", "BodySet/objects/Body/Joint/*"), MAX_BODIES),
+                                  ("forces (muscles and other actuators)", ("ForceSet/objects/*", "ActuatorSet/objects/*"), MAX_FORCES)):
+            n = sum(len(model_el.findall(p)) for p in paths)
+            if n > most:
+                raise self.fail(f"{n} {what}, more than the {most} read")
 
     def constraints(self, model_el, coordinates) -> tuple[CoordinateCoupler, ...]:
         out = []
@@ -290,20 +304,31 @@ def _function_elements(el) -> list:
 
 
 def _topological(joints: list[Joint], reader: _Reader) -> tuple[Joint, ...]:
-    placed, order, pending = {"ground"}, [], list(joints)
-    while pending:
-        ready = [j for j in pending if j.parent in placed]
-        if not ready:
-            raise reader.fail(f"joint {pending[0].name!r}: parent {pending[0].parent!r} is never placed (a loop or a missing joint)")
-        for j in ready:
+    """The joints ordered parent before child (breadth first from ground), in time linear in their number."""
+    by_parent: dict[str, list[int]] = {}
+    for i, j in enumerate(joints):
+        by_parent.setdefault(j.parent, []).append(i)
+    placed, order, frontier = {"ground"}, [], ["ground"]
+    while frontier:  # one depth at a time, each in file order
+        ready = sorted(i for body in frontier for i in by_parent.pop(body, ()))
+        frontier = []
+        for i in ready:
+            j = joints[i]
             if j.child in placed:
                 raise reader.fail(f"joint {j.name!r}: body {j.child!r} has two parent joints")
             placed.add(j.child)
             order.append(j)
-            pending.remove(j)
+            frontier.append(j.child)
+    if len(order) < len(joints):
+        j = joints[min(i for rest in by_parent.values() for i in rest)]
+        raise reader.fail(f"joint {j.name!r}: parent {j.parent!r} is never placed (a loop or a missing joint)")
     return tuple(order)
 
 
 def read_osim(path: str | Path) -> Model:
     """Parse an OpenSim 4.x (or 3.x, 2.3-2.4) model file."""
-    return validate(_Reader(Path(path)).read())
+    path = Path(path)
+    try:
+        return validate(_Reader(path).read())
+    except RecursionError:  # elements nested thousands deep (a muscle's curve parameters are read recursively)
+        raise ModelError(f"{path.name}: elements nested too deeply to be a model") from None

@@ -9,7 +9,6 @@ import numpy as np
 from explorer.errors import ModelError
 from explorer.osim.model import Model
 
-
 # Magnitudes no musculoskeletal model reaches: a value beyond them is a damaged file, refused where it is
 # read (past them the 4-link dynamics overflows, or its mass matrix loses its positive definiteness).
 MAX_LENGTH_M = 100.0  # offsets, mass centres, path points, wrap cylinders, coordinate translations
@@ -85,6 +84,8 @@ def validate(model: Model) -> Model:
         bounded(f"{where} max_isometric_force", MAX_FORCE_N, "N", m.max_isometric_force)
         bounded(f"{where} fibre and tendon lengths", MAX_LENGTH_M, "m", m.optimal_fiber_length, m.tendon_slack_length)
         finite(where, m.pennation_angle)
+        for name, value in m.parameters:
+            finite(f"{where} {name}", value)
         for p in m.points:
             bounded(f"{where} point {p.name!r}", MAX_LENGTH_M, "m", p.location)
             finite(f"{where} point {p.name!r}", *(p.condition[1:] if p.condition else ()))

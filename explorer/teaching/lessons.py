@@ -20,6 +20,7 @@ from explorer.dynamics.contact import PIVOTS
 from explorer.dynamics.evaluation import Options
 from explorer.dynamics.posture import MAX_ANGLE_DEG
 from explorer.errors import InputError
+from explorer.files import read_capped
 from explorer.osim.loading import ASSETS
 
 LESSONS_DIR = ASSETS / "lessons"
@@ -217,11 +218,9 @@ def read_lesson(path, muscles=None, quantities=None) -> Lesson:
     p = Path(path)
     name = str(path)
     try:
-        raw = p.read_bytes()
-    except OSError as e:
-        raise LessonError(f"{name}: cannot read ({e.strerror or type(e).__name__})") from None
-    if len(raw) > MAX_BYTES:
-        raise LessonError(f"{name}: {len(raw)} bytes; a lesson is at most {MAX_BYTES} bytes")
+        raw = read_capped(p, LessonError, MAX_BYTES, missing="cannot read (no such file)")
+    except LessonError as e:  # named as the rest of a lesson's errors: by the path as given
+        raise LessonError(f"{name}: {str(e).split(': ', 1)[-1]}") from None
     lesson = loads(raw, name, json_only=p.suffix.lower() == ".json")
     if muscles is not None or quantities is not None:
         check(lesson, muscles, quantities)

@@ -26,6 +26,7 @@ import numpy as np
 
 from explorer.dynamics.sagittal_model import file_postures, sagittal_model
 from explorer.errors import InputError
+from explorer.files import read_capped
 from explorer.osim.loading import load_model
 
 TIME = "time"
@@ -36,6 +37,9 @@ _STATE_VALUE = re.compile(r"^/?jointset/[^/]+/([^/]+)/value$")
 # (LaiUhlrich2022/Rajagopal's walker knee: knee flexion positive; gait2354's is negative).
 FAMILIES = {"LaiUhlrich2022": ("knee_angle_r_beta", "knee_angle_l_beta")}
 SHOWN = 6  # column names a note or refusal lists before "+N more"
+MAX_COLUMNS = 100_000  # an OpenSim states file of every muscle's states has a few thousand
+MAX_LINES = 2_000_000  # a million frames (a CRLF counted twice): hours at 100 Hz
+_LINE_BREAKS = "\n\r\x0b\x0c\x1c\x1d\x1e\x85\u2028\u2029"  # where str.splitlines splits
 
 
 @dataclass(frozen=True)
@@ -56,18 +60,17 @@ def read_table(path: str | Path) -> Table:
     InputError, one line naming the file and the row, for anything that is not such a table."""
     path = Path(path)
     where = path.name
-    try:
-        raw = path.read_bytes()
-    except FileNotFoundError:
-        raise InputError(f"{path}: no such file") from None
-    except IsADirectoryError:
-        raise InputError(f"{path}: a folder, not a file") from None
+    raw = read_capped(path, InputError)
     try:
         if b"\0" in raw:
             raise UnicodeDecodeError("utf-8", raw, 0, 1, "NUL")
-        lines = raw.decode("utf-8-sig").splitlines()
+        text = raw.decode("utf-8-sig")
     except UnicodeDecodeError:
         raise InputError(f"{where}: not a text file") from None
+    breaks = sum(text.count(c) for c in _LINE_BREAKS)
+    if breaks > MAX_LINES:  # counted before the lines are split: a file of a billion empty lines costs nothing
+        raise InputError(f"{where}: {breaks} lines, more than the {MAX_LINES} read")
+    lines = text.splitlines()
     csv = path.suffix.lower() == ".csv"
     end = next((i for i, ln in enumerate(lines) if ln.strip().lower() == "endheader"), None)
     if end is None and not csv:
@@ -89,23 +92,13 @@ def read_table(path: str | Path) -> Table:
         raise InputError(f"{where}: no column names" + (" after 'endheader'" if end is not None else ""))
     names = rows[0]
     sep = "\t" if "\t" in names else "," if "," in names else None
-    columns = [c.strip().strip('"').strip() for c in names.split(sep)]  # a CSV may quote its names
-    if sep == ",":
-        cells = [ln.split(",") for ln in rows[1:]]
-        cells = [c[:-1] if len(c) == len(columns) + 1 and not c[-1].strip() else c for c in cells]
-    else:
-        cells = [ln.split() for ln in rows[1:]]
+    pieces = names.split(sep, MAX_COLUMNS) if sep else names.split(None, MAX_COLUMNS)
+    if len(pieces) > MAX_COLUMNS:
+        raise InputError(f"{where}: more than {MAX_COLUMNS} columns")
+    columns = [c.strip().strip('"').strip() for c in pieces]  # a CSV may quote its names
     if sep == "\t" and columns and not columns[-1]:
         columns = columns[:-1]  # a trailing tab
-    for k, c in enumerate(cells):
-        if len(c) != len(columns):
-            raise InputError(f"{where}: data row {k + 1} has {len(c)} values for {len(columns)} columns")
-    try:
-        data = np.array(cells, dtype=float).reshape(-1, len(columns))
-    except ValueError:
-        k, j = next((k, j) for k, c in enumerate(cells) for j, v in enumerate(c) if not _number(v))
-        raise InputError(f"{where}: data row {k + 1} column {columns[j]!r} is {cells[k][j].strip()[:20]!r}, "
-                         "not a number") from None
+    data = _numbers(rows[1:], sep, columns, where)
     if not len(data):
         raise InputError(f"{where}: no frames (only a header)")
     bad = np.argwhere(~np.isfinite(data))
@@ -113,6 +106,45 @@ def read_table(path: str | Path) -> Table:
         r, c = bad[0]
         raise InputError(f"{where}: row {r + 1} column {columns[c]!r} is {data[r, c]}")
     return Table(header, columns, data)
+
+
+CHUNK_ROWS = 4096  # rows parsed at once: the memory of a table is its numbers, not their text split all at once
+
+
+def _numbers(rows: list[str], sep: str | None, columns: list[str], where: str) -> np.ndarray:
+    """(T, C) numbers of the data rows, CHUNK_ROWS at a time; InputError naming the first row with a
+    value too many or too few, or one that is not a number."""
+    n = len(columns)
+    data = np.empty((len(rows), n))
+    for at in range(0, len(rows), CHUNK_ROWS):
+        cells = [_cells(ln, sep, n) for ln in rows[at:at + CHUNK_ROWS]]
+        for k, c in enumerate(cells, at + 1):
+            if len(c) != n:
+                raise InputError(f"{where}: data row {k} has {_count(rows[k - 1], sep, c)} values for {n} columns")
+        try:
+            data[at:at + len(cells)] = np.array(cells, dtype=float).reshape(-1, n)
+        except ValueError:
+            k, j = next((k, j) for k, c in enumerate(cells) for j, v in enumerate(c) if not _number(v))
+            raise InputError(f"{where}: data row {at + k + 1} column {columns[j]!r} is {cells[k][j].strip()[:20]!r}, "
+                             "not a number") from None
+    return data
+
+
+def _cells(line: str, sep: str | None, n: int) -> list[str]:
+    """A data row's values: comma-separated (a trailing empty one dropped) or whitespace-separated (a
+    tab-separated file's rows too); at most n + 1 of them split off, so a row of millions costs nothing."""
+    if sep == ",":
+        c = line.split(",", n + 1)
+        return c[:-1] if len(c) == n + 1 and not c[-1].strip() else c
+    return line.split(None, n)
+
+
+def _count(line: str, sep: str | None, cells: list[str]) -> str:
+    """How many values a row that has the wrong number holds (for a row of a million, "more than N")."""
+    if sep == ",":
+        k = line.count(",") + 1
+        return str(k - 1 if len(cells) == k and not cells[-1].strip() else k)
+    return str(len(line.split())) if len(line) < 100_000 else f"more than {len(cells) - 1}"
 
 
 def _number(text: str) -> bool:

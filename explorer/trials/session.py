@@ -26,6 +26,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path, PurePosixPath
 
 from explorer.errors import InputError, ModelError
+from explorer.files import read_capped
 from explorer.osim.loading import ASSETS
 from explorer.osim.model import Model
 from explorer.osim.reader import read_osim
@@ -117,9 +118,10 @@ def _metadata(path: Path, where: str) -> dict:
         return {}
     import yaml
 
-    data = path.read_bytes()
-    if len(data) > MAX_BYTES[".yaml"]:
-        raise InputError(f"{where}/{METADATA}: {_size(len(data))}, over the {_size(MAX_BYTES['.yaml'])} limit")
+    try:
+        data = read_capped(path, InputError, MAX_BYTES[".yaml"])
+    except InputError as e:  # a link to /dev/zero, a file too large: named as the session's file
+        raise InputError(f"{where}/{METADATA}: {str(e).split(': ', 1)[-1]}") from None
     try:
         text = data.decode("utf-8-sig")
         if any(isinstance(ev, yaml.AliasEvent) for ev in yaml.parse(text, Loader=yaml.SafeLoader)):

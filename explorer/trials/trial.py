@@ -11,6 +11,7 @@ exists: nothing half-read ever reaches a caller.
 
 from __future__ import annotations
 
+import io
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -18,6 +19,7 @@ import numpy as np
 
 from explorer.dynamics.posture import OPENSIM_COORDINATES, POSTURE_COLUMNS, as_postures, sagittal_angles
 from explorer.errors import InputError
+from explorer.files import read_capped
 from explorer.osim.loading import ASSETS
 from explorer.trials import recording
 from explorer.trials.phases import Repetitions, com_over_foot, find_repetitions, rate_hz
@@ -105,11 +107,10 @@ def read_sagittal_csv(path: str | Path) -> Trial:
     import pandas as pd
 
     path = Path(path)
+    raw = read_capped(path, InputError)
     try:
-        table = pd.read_csv(path, comment="#")
-    except FileNotFoundError:
-        raise InputError(f"{path}: no such file") from None
-    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as e:
+        table = pd.read_csv(io.BytesIO(raw), comment="#")
+    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError, ValueError, OverflowError) as e:
         raise InputError(f"{path.name}: not a readable CSV ({str(e).splitlines()[0]})") from None
     table.columns = [str(c).strip() for c in table.columns]
     need = ["time", "theta1", "theta2", "theta3", "pelvic_tilt"]
@@ -159,12 +160,12 @@ SAGITTAL_CSV = ("theta0", "theta1", "theta2", "theta3", "pelvic_tilt")
 def _sagittal_csv(path: Path) -> bool:
     """A CSV of sagittal angles (a theta column in its header row), not of OpenSim coordinates."""
     try:
-        with open(path, encoding="utf-8-sig", errors="replace") as f:
-            for line in f:
-                if line.strip() and not line.lstrip().startswith("#"):
-                    return "=" not in line and any(c.strip() in SAGITTAL_CSV for c in line.split(","))
-    except OSError:
-        pass  # read_sagittal_csv says what is wrong
+        head = read_capped(path, InputError)[:1 << 16].decode("utf-8-sig", errors="replace")
+    except InputError:
+        return True  # read_sagittal_csv says what is wrong
+    for line in head.splitlines():
+        if line.strip() and not line.lstrip().startswith("#"):
+            return "=" not in line and any(c.strip() in SAGITTAL_CSV for c in line.split(","))
     return True
 
 

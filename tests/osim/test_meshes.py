@@ -93,7 +93,7 @@ def test_link_out_of_the_folder_is_refused(tmp_path, monkeypatch):
         m = model_with_femur_mesh(folder, name)
         with pytest.raises(MeshRefused, match="a link out of the model's folder"):
             body_meshes(m, "femur_r")
-    assert not opened.paths
+    assert not [p for p in opened.paths if not p.endswith(".osim")]  # the model itself is opened (explorer.files)
 
 
 def test_link_inside_the_folder_is_followed(tmp_path):
