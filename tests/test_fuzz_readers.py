@@ -76,11 +76,12 @@ def original(seed: fuzzing.Seed) -> bytes:
 # ------------------------------------------------------------------------- the bundled files, damaged
 
 def test_the_undamaged_bundled_files_are_read():
-    """Every seed reads as it is (so a refusal below is the damage's doing), except a trial read with a model
-    it was not written for, which none is."""
+    """Every seed reads as it is (so a refusal below is the damage's doing), except the force file kept for its
+    refusal (arm26's, for another model), which is refused."""
     for seed in SEEDS:
         out = judged(seed, original(seed))
-        assert out.kind == "read", (seed, out.message, out.detail)
+        want = "refused" if seed.name.startswith("arm26") else "read"
+        assert out.kind == want, (seed, out.message, out.detail)
 
 
 @settings(max_examples=120, **SETTINGS)

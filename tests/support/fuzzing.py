@@ -174,10 +174,18 @@ def seeds() -> list[Seed]:
         out.append(Seed("session", SESSION / rel, f"{SESSION.name}/{rel}", weight=1.5 if rel.endswith("yaml") else 1))
         out.append(Seed("session_zip_member", SESSION / rel, f"{SESSION.name}.zip", weight=0.5))
     out.append(Seed("session_zip", SESSION, f"{SESSION.name}.zip", weight=2))
+    if _has_force_files():  # OpenSim force files (StaticOptimization, CMC), read for muscle contributions
+        out += [Seed("force_file", p, p.name, weight=2 if "CMC" in p.name else 0.5) for p in sorted((ASSETS / "forces").glob("*.sto"))]
     for p in sorted((ASSETS / "lessons").glob("*.yaml")):
         out.append(Seed("lesson", p, p.name, weight=1.5))
         out.append(Seed("lesson", p, p.with_suffix(".json").name, weight=0.7))
     return out
+
+
+def _has_force_files() -> bool:
+    import importlib.util
+
+    return (ASSETS / "forces").is_dir() and importlib.util.find_spec("explorer.trials.force_file") is not None
 
 
 def seed_bytes(seed: Seed) -> bytes:
@@ -340,9 +348,25 @@ def lesson(path: Path) -> str:
     return f"{len(les.steps)} steps"
 
 
+def force_file(path: Path) -> str:
+    """A force file as `explorer contributions --forces` reads one: matched to subject01's muscles (the model the
+    bundled CMC file was computed on) and sampled at its walk's frames."""
+    import explorer
+    from explorer.trials import force_file as ff
+    from explorer.trials.trial import TRIALS_DIR, read_trial
+
+    if "subject01" not in _MODELS:
+        model = explorer.read_osim(ASSETS / "osim" / "subject01_simbody.osim")
+        _MODELS["subject01"] = model, read_trial(TRIALS_DIR / "subject01_walk1_ik.mot", model)
+    model, walk = _MODELS["subject01"]
+    sampled = ff.forces_at(ff.match_forces(ff.read_force_file(path), model, explorer.right_side_muscles(model)),
+                           walk.time, walk.name)
+    return f"{int(sampled.covered.sum())} frames covered"
+
+
 READERS = {"osim": model_for_gui, "mesh": model_for_gui, "model_json": model_json, "trial": trial_file,
            "grf": grf_file, "session": session, "session_zip": session, "session_zip_member": session,
-           "lesson": lesson}
+           "lesson": lesson, "force_file": force_file}
 
 
 def read_case(seed: Seed, path: Path) -> str:
