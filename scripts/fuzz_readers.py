@@ -3,10 +3,11 @@
     python scripts/fuzz_readers.py 10000 [--seed S] [--reader osim] [--only INDEX]
 
 Each case (tests/support/fuzzing.py: a bundled .osim, .vtp mesh, model .json, trial .mot/.sto/.csv, GRF
-.mot, OpenCap session folder or .zip, lesson .yaml/.json, with flipped bytes, truncation, deleted and
+.mot, OpenCap session folder or .zip, lesson .yaml/.json, OpenSim force file .sto, with flipped bytes, truncation, deleted and
 duplicated spans, extreme numbers, dropped elements and lines, junk) is fed to its reader as the GUI would
 (a model is also evaluated, a trial evaluated at every frame, a lesson's captions filled) in a worker
-process that runs the cases one after another, with a memory cap: a case that takes longer than
+process that runs the cases one after another, with a memory cap and a temporary folder of its own that
+must be empty after every case (a session zip's extraction removed): a case that takes longer than
 --timeout is a hang (the worker is killed and a new one takes the next case). Prints read / refused
 (InputError/ModelError in one line naming the file) / other (anything else, a warning included) / hang,
 the slowest case, and each other or hang, whose files are saved under --save for reproduction
@@ -37,6 +38,9 @@ def _worker(conn, base_seed: int, reader: str | None, work: str, save: str, memo
     seeds = [s for s in fuzzing.seeds() if reader is None or s.reader == reader]
     cache: dict = {}
     folder = Path(work) / "current"
+    tmp = Path(work) / "tmp"  # the readers' own temporary folders (a session zip's): each must be gone after its case
+    tmp.mkdir()
+    tempfile.tempdir = str(tmp)
     while True:
         index = conn.recv()
         if index is None:
@@ -46,6 +50,11 @@ def _worker(conn, base_seed: int, reader: str | None, work: str, save: str, memo
         t0 = time.perf_counter()
         out = fuzzing.run(case, folder)
         seconds = time.perf_counter() - t0
+        left = sorted(p.name for p in tmp.iterdir())
+        if left:
+            out = fuzzing.Outcome("other", f"left in the temporary folder: {', '.join(left[:3])} (after {out.kind}: {out.message[:100]})")
+            shutil.rmtree(tmp)
+            tmp.mkdir()
         if out.kind == "other":
             _save(folder, Path(save) / f"{index}-{case.seed.reader}", case, out.message, out.detail)
         conn.send(("done", out.kind, out.message, seconds))
