@@ -39,6 +39,7 @@ def _worker(conn, base_seed: int, reader: str | None, work: str, save: str, memo
     cache: dict = {}
     folder = Path(work) / "current"
     tmp = Path(work) / "tmp"  # the readers' own temporary folders (a session zip's): each must be gone after its case
+    shutil.rmtree(tmp, ignore_errors=True)  # what a killed worker's case left
     tmp.mkdir()
     tempfile.tempdir = str(tmp)
     while True:
@@ -109,7 +110,7 @@ class Pool:
     def _recv(self, seconds: float):
         try:
             return self.conn.recv() if self.conn.poll(seconds) else None
-        except EOFError:  # the worker died (a crash in C code)
+        except (EOFError, OSError):  # the worker died (a crash in C code)
             self.proc.join()
             code = self.proc.exitcode
             self.start()

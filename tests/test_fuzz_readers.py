@@ -285,3 +285,37 @@ def test_any_polydata(text):
         if out.kind == "read":
             m = meshes.read_vtp(p)
             assert np.isfinite(m.vertices).all() and (m.faces.size == 0 or 0 <= m.faces.min() <= m.faces.max() < len(m.vertices))
+
+
+# ------------------------------------------------------------------------------ the fuzz script itself
+
+def _fuzz_script():
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("fuzz_readers", Path(__file__).parents[1] / "scripts" / "fuzz_readers.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_the_fuzz_script_reports_a_hang_and_an_exception_and_saves_both(monkeypatch, tmp_path, capsys):
+    """A reader that never answers is killed past --timeout and counted a hang (the next case runs in a new
+    worker); one that raises anything but a refusal is other; the files of both are saved."""
+    import time
+
+    def hang_or_fail(path):
+        if b"steps" in path.read_bytes():  # a lesson still whole enough to name its steps: hang
+            time.sleep(120)
+        raise ZeroDivisionError("a reader's bug")
+
+    monkeypatch.setitem(fuzzing.READERS, "lesson", hang_or_fail)
+    code = _fuzz_script().main(["4", "--reader", "lesson", "--timeout", "0.5", "--save", str(tmp_path)])
+    out = capsys.readouterr().out
+    assert code == 1
+    summary = re.search(r"4 cases in .*: read 0, refused 0, other (\d), hang (\d)", out)
+    assert summary and int(summary[1]) + int(summary[2]) == 4 and int(summary[2]) >= 1, out
+    saved = sorted(p.name for p in tmp_path.iterdir())
+    assert len(saved) == 4 and all((tmp_path / s / "CASE.txt").exists() for s in saved)
+    texts = [(tmp_path / s / "CASE.txt").read_text() for s in saved]
+    assert any("ZeroDivisionError: a reader's bug" in t for t in texts) == (int(summary[1]) > 0)
+    assert any("hang: no answer within 0.5 s" in t for t in texts)
