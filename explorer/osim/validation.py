@@ -26,6 +26,7 @@ def validate(model: Model) -> Model:
     symmetric with no negative principal moment (a zero one, a point mass or a thin rod, OpenSim 4.6
     loads and uses: leg6dof9musc's toes, 0, 0, 0.0009)."""
     src = Path(model.source).name
+    _references(model, src)
 
     def finite(where: str, *values) -> None:
         for v in values:
@@ -92,6 +93,48 @@ def validate(model: Model) -> Model:
             for _, f in p.moving or ():
                 bounded(f"{where} point {p.name!r} function", MAX_FUNCTION, "(rad or m)", *_function_numbers(f))
     return model
+
+
+def _references(model: Model, src: str) -> None:
+    """Every name a joint, a muscle or a constraint uses is one the model has, and each joint's parent is
+    placed before it: the .osim reader checks these as it reads; the JSON form is checked here."""
+    def fail(what: str) -> ModelError:
+        return ModelError(f"{src}: {what}")
+
+    placed = {"ground"}
+    for j in model.joints:
+        if j.parent not in placed:
+            raise fail(f"Joint {j.name!r}: parent {j.parent!r} is not placed before it (unknown, or a loop)")
+        if j.child not in model.bodies or j.child in placed:
+            raise fail(f"Joint {j.name!r}: child {j.child!r} is not a body, or has two parent joints")
+        placed.add(j.child)
+        for c in (*j.coordinates, *(a.coordinate for a in j.axes if a.coordinate)):
+            if c not in model.coordinates:
+                raise fail(f"Joint {j.name!r}: unknown coordinate {c!r}")
+        for a in j.axes:
+            if not np.linalg.norm(np.asarray(a.axis, dtype=float)) > 0:
+                raise fail(f"Joint {j.name!r} {a.name}: zero axis")
+    wraps = {w.name for b in model.bodies.values() for w in b.wrap_objects}
+    for m in model.muscles:
+        for p in m.points:
+            used = [p.condition[0]] if p.condition else []
+            used += [c for c, _ in p.moving or ()]
+            if p.body not in model.bodies:
+                raise fail(f"Muscle {m.name!r} point {p.name!r}: unknown body {p.body!r}")
+            if any(c not in model.coordinates for c in used):
+                raise fail(f"Muscle {m.name!r} point {p.name!r}: unknown coordinate {next(c for c in used if c not in model.coordinates)!r}")
+        for w in m.wraps:
+            if w.wrap_object not in wraps:
+                raise fail(f"Muscle {m.name!r}: unknown wrap object {w.wrap_object!r}")
+            lo, hi = (int(r) - 1 if r >= 1 else d for r, d in zip(w.range, (0, len(m.points) - 1)))
+            if not 0 <= lo <= hi < len(m.points):
+                raise fail(f"Muscle {m.name!r}: wrap range {list(w.range)} is outside its {len(m.points)} points")
+        if len(m.points) < 2:
+            raise fail(f"Muscle {m.name!r}: a path needs at least two points")
+    for k in model.constraints:
+        for c in (k.dependent, k.independent):
+            if c not in model.coordinates:
+                raise fail(f"Constraint {k.name!r}: unknown coordinate {c!r}")
 
 
 def _shown(a: np.ndarray) -> str:

@@ -129,6 +129,8 @@ def _metadata(path: Path, where: str) -> dict:
         meta = yaml.safe_load(text)
     except UnicodeDecodeError:
         raise InputError(f"{where}/{METADATA}: not a text file") from None
+    except RecursionError:
+        raise InputError(f"{where}/{METADATA}: nested too deeply to be metadata") from None
     except yaml.YAMLError as e:
         raise InputError(f"{where}/{METADATA}: not valid YAML ({str(e).splitlines()[0]})") from None
     if meta is None:

@@ -108,6 +108,7 @@ def read_sagittal_csv(path: str | Path) -> Trial:
 
     path = Path(path)
     raw = read_capped(path, InputError)
+    _check_csv_size(raw, path.name)
     try:
         table = pd.read_csv(io.BytesIO(raw), comment="#")
     except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError, ValueError, OverflowError) as e:
@@ -132,6 +133,26 @@ def read_sagittal_csv(path: str | Path) -> Trial:
         except (ValueError, TypeError):
             raise InputError(f"{path.name}: a non-numeric momentum_transfer value (0 or 1)") from None
     return Trial(path.stem, time, postures, marked, "momentum transfer" if marked is not None else "")
+
+
+def _check_csv_size(raw: bytes, where: str) -> None:
+    """The limits of recording.read_table on a CSV's bytes before pandas reads them: lines, columns, and no
+    data row wider than its header by more than a trailing comma (pandas takes minutes over a row of 10^5)."""
+    n_lines = raw.count(b"\n") + raw.count(b"\r")
+    if n_lines > recording.MAX_LINES:
+        raise InputError(f"{where}: {n_lines} lines, more than the {recording.MAX_LINES} read")
+    width = None
+    for k, line in enumerate(raw.split(b"\n")):
+        line = line.split(b"#", 1)[0]  # pandas' comment="#": the rest of a line is a comment
+        if not line.strip():
+            continue
+        n = line.count(b",") + 1
+        if width is None:  # the column names
+            if n > recording.MAX_COLUMNS:
+                raise InputError(f"{where}: more than {recording.MAX_COLUMNS} columns")
+            width = n
+        elif n > width + 1:
+            raise InputError(f"{where}: line {k + 1} has {n} values for {width} columns")
 
 
 def written_for(path: str | Path) -> str | None:
