@@ -121,8 +121,9 @@ def _references(model: Model, src: str) -> None:
             used += [c for c, _ in p.moving or ()]
             if p.body not in model.bodies:
                 raise fail(f"Muscle {m.name!r} point {p.name!r}: unknown body {p.body!r}")
-            if any(c not in model.coordinates for c in used):
-                raise fail(f"Muscle {m.name!r} point {p.name!r}: unknown coordinate {next(c for c in used if c not in model.coordinates)!r}")
+            unknown = [c for c in used if c not in model.coordinates]
+            if unknown:
+                raise fail(f"Muscle {m.name!r} point {p.name!r}: unknown coordinate {unknown[0]!r}")
         for w in m.wraps:
             if w.wrap_object not in wraps:
                 raise fail(f"Muscle {m.name!r}: unknown wrap object {w.wrap_object!r}")
