@@ -40,3 +40,16 @@ def read_capped(path: str | Path, error: type[Exception], cap: int = MAX_FILE_BY
     if len(data) > cap:  # it grew while read
         raise error(f"{path.name}: over the {size_text(cap)} limit")
     return data
+
+
+MAX_FLOW_DEPTH = 64  # [ and { nested deeper than this: no lesson or metadata; PyYAML's scanner is quadratic in it
+
+
+def flow_depth(text: str) -> int:
+    """How deep YAML/JSON brackets ([ and {) nest in `text`, counted on the characters alone (vectorized):
+    a bound checked before PyYAML, which takes seconds over a few thousand and minutes over 10^4."""
+    import numpy as np
+
+    codes = np.frombuffer(text.encode("utf-32-le", "surrogatepass"), dtype=np.uint32)
+    step = np.isin(codes, (ord("["), ord("{"))).astype(np.int32) - np.isin(codes, (ord("]"), ord("}")))
+    return int(np.cumsum(step).max(initial=0))

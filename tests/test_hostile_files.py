@@ -155,6 +155,15 @@ def test_a_header_claiming_a_billion_rows_is_read_for_the_rows_there_are(tmp_pat
     assert len(t.time) == 4
 
 
+def test_a_sagittal_csv_row_of_three_million_values_never_reaches_pandas(tmp_path):
+    """pandas takes minutes over a row far wider than its header; the CSV is refused before it."""
+    head = b"time,theta1,theta2,theta3,pelvic_tilt\n"
+    f = write(tmp_path, "wide.csv", head + b"0,1,2,3,4" + b",5" * 3 * 10**6 + b"\n")
+    refused(InputError, lambda: trial.read_trial(f), "wide.csv", "line 2 has 3000005 values for 5 columns")
+    f = write(tmp_path, "names.csv", head.rstrip() + b",x" * 3 * 10**6 + b"\n0,1,2,3,4\n")
+    refused(InputError, lambda: trial.read_trial(f), "names.csv", "more than 100000 columns")
+
+
 def test_a_billion_empty_lines_are_not_split(tmp_path):
     f = write(tmp_path, "tall.mot", b"endheader\ntime\tq\n" + b"\n" * (3 * 10**6))
     refused(InputError, lambda: recording.read_table(f), "tall.mot", "lines, more than the 2000000 read")
@@ -185,6 +194,13 @@ def test_a_user_file_that_is_dev_zero_is_refused_without_blocking(tmp_path, suff
     link = tmp_path / f"zero{suffix}"
     os.symlink("/dev/zero", link)
     refused(error, lambda: call(link), f"zero{suffix}", "not a regular file", seconds=2)
+
+
+def test_session_metadata_nested_twenty_thousand_deep(tmp_path):
+    root = tmp_path / "sess"
+    root.mkdir()
+    write(root, session.METADATA, "[" * 20000 + "]" * 20000)
+    refused(InputError, lambda: session.read_session(root), session.METADATA, "nested more than 64 deep", seconds=2)
 
 
 def test_session_metadata_linked_to_dev_zero_is_never_read(tmp_path):
@@ -231,8 +247,11 @@ def test_elements_nested_a_hundred_thousand_deep(tmp_path):
     deep = "<a>" * 10**5 + "</a>" * 10**5
     f = write(tmp_path, "nested.osim", GAIT.replace("<max_isometric_force>", deep + "<max_isometric_force>", 1))
     refused(ModelError, lambda: explorer.read_osim(f), "nested.osim", "nested too deeply", seconds=15)
-    lesson = write(tmp_path, "nested.json", "[" * 10**5 + "]" * 10**5)
-    refused(lessons.LessonError, lambda: lessons.read_lesson(lesson), "nested.json")
+    for name in ("nested.json", "nested.yaml"):  # PyYAML's scanner would take minutes over them
+        lesson = write(tmp_path, name, "[" * 10**5 + "]" * 10**5)
+        refused(lessons.LessonError, lambda: lessons.read_lesson(lesson), name, "nested more than 64 deep", seconds=2)
+    lesson = write(tmp_path, "blocks.yaml", "- " * 10**5 + "x\n")  # block sequences, one line
+    refused(lessons.LessonError, lambda: lessons.read_lesson(lesson), "blocks.yaml", "nested too deeply", seconds=5)
 
 
 # ------------------------------------------------------------------------------- masses, inertias
@@ -268,3 +287,18 @@ def test_the_json_form_refuses_them_too(tmp_path):
     d["bodies"][1]["mass_center"][0] = 10**400
     f = write(tmp_path, "m.json", json.dumps(d))
     refused(ModelError, lambda: explorer.load_model(f), "m.json", "malformed model file \\(OverflowError")
+
+
+@pytest.mark.parametrize("where, old, new, message", [
+    ("joints", "hip_flexion_r", "hip_flexion_x", "unknown coordinate 'hip_flexion_x'"),
+    ("joints", "pelvis", "pelvic", "child 'pelvic' is not a body"),
+    ("muscles", "femur_r", "femur_x", "unknown body 'femur_x'"),
+])
+def test_the_json_form_checks_the_names_it_uses(tmp_path, where, old, new, message):
+    """A name in the JSON form renamed (a KeyError deep in the dynamics before): refused naming the file."""
+    import json
+
+    d = json.loads((fuzzing.ASSETS / "models" / "gait2354.json").read_text())
+    d[where] = json.loads(json.dumps(d[where]).replace(f'"{old}"', f'"{new}"', 1))
+    f = write(tmp_path, "m.json", json.dumps(d))
+    refused(ModelError, lambda: explorer.load_model(f), "m.json", message)

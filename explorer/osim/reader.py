@@ -282,9 +282,12 @@ class _Reader(MuscleReading):
             if cs and cs[0] not in coords:
                 raise self.fail(f"{aw}: coordinate {cs[0]!r} is not one of this joint's")
             axis = self.floats(ta, "axis", aw, 3)
-            norm = np.linalg.norm(axis)
-            if norm == 0:
+            largest = np.abs(axis).max()
+            if largest == 0:
                 raise self.fail(f"{aw}: zero axis")
+            if largest > 1e100:  # a component of 1e308 would overflow the norm (a unit-sized axis is left bit for bit)
+                axis = axis / largest
+            norm = np.linalg.norm(axis)
             if _function_elements(ta):
                 f = self.function(ta, aw)
             else:  # as OpenSim's SpatialTransform: the identity of its coordinate, or 0 without one

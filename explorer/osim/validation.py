@@ -112,7 +112,7 @@ def _references(model: Model, src: str) -> None:
             if c not in model.coordinates:
                 raise fail(f"Joint {j.name!r}: unknown coordinate {c!r}")
         for a in j.axes:
-            if not np.linalg.norm(np.asarray(a.axis, dtype=float)) > 0:
+            if not np.abs(np.asarray(a.axis, dtype=float)).max() > 0:
                 raise fail(f"Joint {j.name!r} {a.name}: zero axis")
     wraps = {w.name for b in model.bodies.values() for w in b.wrap_objects}
     for m in model.muscles:

@@ -20,7 +20,7 @@ from explorer.dynamics.contact import PIVOTS
 from explorer.dynamics.evaluation import Options
 from explorer.dynamics.posture import MAX_ANGLE_DEG
 from explorer.errors import InputError
-from explorer.files import read_capped
+from explorer.files import MAX_FLOW_DEPTH, flow_depth, read_capped
 from explorer.osim.loading import ASSETS
 
 LESSONS_DIR = ASSETS / "lessons"
@@ -235,6 +235,8 @@ def loads(raw: bytes | str, name: str = "<lesson>", json_only: bool = False) -> 
         text = raw.decode("utf-8") if isinstance(raw, bytes) else raw
     except UnicodeDecodeError:
         raise LessonError(f"{name}: not UTF-8 text") from None
+    if flow_depth(text) > MAX_FLOW_DEPTH:
+        raise LessonError(f"{name}: brackets nested more than {MAX_FLOW_DEPTH} deep; not a lesson")
     try:
         if json_only:
             data = json.loads(text)

@@ -26,7 +26,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path, PurePosixPath
 
 from explorer.errors import InputError, ModelError
-from explorer.files import read_capped
+from explorer.files import MAX_FLOW_DEPTH, flow_depth, read_capped
 from explorer.osim.loading import ASSETS
 from explorer.osim.model import Model
 from explorer.osim.reader import read_osim
@@ -124,6 +124,8 @@ def _metadata(path: Path, where: str) -> dict:
         raise InputError(f"{where}/{METADATA}: {str(e).split(': ', 1)[-1]}") from None
     try:
         text = data.decode("utf-8-sig")
+        if flow_depth(text) > MAX_FLOW_DEPTH:
+            raise InputError(f"{where}/{METADATA}: brackets nested more than {MAX_FLOW_DEPTH} deep; not metadata")
         if any(isinstance(ev, yaml.AliasEvent) for ev in yaml.parse(text, Loader=yaml.SafeLoader)):
             raise InputError(f"{where}/{METADATA}: YAML aliases are not accepted")
         meta = yaml.safe_load(text)
