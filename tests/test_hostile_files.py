@@ -226,6 +226,21 @@ def test_a_model_of_a_hundred_thousand_muscles_is_refused_before_they_are_read(t
     refused(ModelError, lambda: explorer.read_osim(f), "muscles.osim", "100000 forces .*, more than the 10000 read", seconds=15)
 
 
+def test_a_muscle_of_thirty_thousand_points_and_a_spline_of_a_hundred_thousand_knots(tmp_path):
+    """Each point costs every evaluation (10^4 take a second), a GCVSpline's fit is a dense solve over its
+    knots: both refused before they are built."""
+    import re
+
+    point = re.search(r"<PathPoint name=[^>]*>.*?</PathPoint>", GAIT, re.S).group(0)
+    f = write(tmp_path, "points.osim", GAIT.replace(point, point * 30_000, 1))  # 13 MB (10^5 would be over the size cap)
+    refused(ModelError, lambda: explorer.read_osim(f), "points.osim", "path points, more than the 20000 read", seconds=15)
+    spline = re.search(r"<SimmSpline[^>]*>\s*<x>[^<]*</x>\s*<y>[^<]*</y>", GAIT).group(0)
+    x = " ".join(f"{-2.1 + 2.3 * k / 10**5:.7f}" for k in range(10**5))
+    knots = f"<SimmSpline name=\"function\"><x>{x}</x><y>{' '.join(['0.001'] * 10**5)}</y>"
+    f = write(tmp_path, "knots.osim", GAIT.replace(spline, knots, 1))
+    refused(ModelError, lambda: explorer.read_osim(f), "knots.osim", "SimmSpline.*100000 points, more than the 1000 read")
+
+
 def _chain(n: int) -> str:
     bodies = "".join(f'<Body name="b{i}"><mass>1</mass><inertia>1 1 1 0 0 0</inertia></Body>' for i in range(n))
     joints = "".join(f'<WeldJoint name="j{i}"><socket_parent_frame>{"ground" if i == 0 else f"b{i - 1}"}</socket_parent_frame>'

@@ -30,6 +30,7 @@ _QUADRANTS = {"all", "x", "+x", "-x", "y", "+y", "-y", "z", "+z", "-z"}
 MAX_OSIM_BYTES = 32 * 2**20  # the bundled models are 0.4-0.9 MB (a session zip's cap for an .osim)
 MAX_BODIES = 2_000  # bodies, joints; a full-body model with hands has a few hundred
 MAX_FORCES = 10_000  # ForceSet elements; the largest models have a few hundred muscles
+MAX_PATH_POINTS = 20_000  # in all muscles; LaiUhlrich2022 has 1100 (each costs every evaluation: 10^4 take ~1 s)
 
 
 class _Reader(MuscleReading):
@@ -139,11 +140,13 @@ class _Reader(MuscleReading):
                      constraints, ignored_forces=ignored)
 
     def counted(self, model_el) -> None:
-        """A model of more bodies, joints or forces than any musculoskeletal model has (10^5 muscles, a
-        10^4-deep chain of bodies) is refused before a single one is read."""
+        """A model of more bodies, joints, forces or path points than any musculoskeletal model has (10^5
+        muscles, a 10^4-deep chain of bodies) is refused before a single one is read."""
         for what, paths, most in (("bodies", ("BodySet/objects/Body",), MAX_BODIES),
                                   ("joints", ("JointSet/objects/*", "BodySet/objects/Body/Joint/*"), MAX_BODIES),
-                                  ("forces (muscles and other actuators)", ("ForceSet/objects/*", "ActuatorSet/objects/*"), MAX_FORCES)):
+                                  ("forces (muscles and other actuators)", ("ForceSet/objects/*", "ActuatorSet/objects/*"), MAX_FORCES),
+                                  ("path points", ("ForceSet/objects/*/GeometryPath/PathPointSet/objects/*",
+                                                   "ActuatorSet/objects/*/GeometryPath/PathPointSet/objects/*"), MAX_PATH_POINTS)):
             n = sum(len(model_el.findall(p)) for p in paths)
             if n > most:
                 raise self.fail(f"{n} {what}, more than the {most} read")

@@ -15,11 +15,17 @@ from explorer.errors import ModelError
 _TINY = 1.0e-5
 
 
+# Knots of one function: OpenSim's models have tens; a GCVSpline's fit is one dense solve over them.
+MAX_KNOTS = 1000
+
+
 def _check_knots(kind: str, x: np.ndarray, y: np.ndarray, minimum: int) -> None:
     if x.ndim != 1 or x.shape != y.shape:
         raise ModelError(f"{kind}: x and y must be 1-D of equal length, got {x.shape} and {y.shape}")
     if len(x) < minimum:
         raise ModelError(f"{kind}: needs at least {minimum} points, got {len(x)}")
+    if len(x) > MAX_KNOTS:
+        raise ModelError(f"{kind}: {len(x)} points, more than the {MAX_KNOTS} read")
     if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))):
         raise ModelError(f"{kind}: non-finite knot values")
     if np.any(np.diff(x) <= 0):

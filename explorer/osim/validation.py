@@ -44,6 +44,12 @@ def validate(model: Model) -> Model:
             if a.size and np.abs(a).max() > limit:
                 raise ModelError(f"{src}: {where}: {_shown(a)} {unit}, beyond the +-{limit:g} {unit} of any body")
 
+    def function(where: str, f) -> None:
+        """Every number a function holds finite; those its file states (knots, coefficients, values, scales)
+        bounded: a fitted spline's own coefficients may be larger where its knots are close."""
+        finite(where, *_function_numbers(f))
+        bounded(where, MAX_FUNCTION, "(rad or m)", *_function_numbers(f, _STATED))
+
     bounded("gravity", MAX_GRAVITY, "m/s^2", model.gravity)
     for b in model.bodies.values():
         where = f"Body {b.name!r}"
@@ -77,9 +83,10 @@ def validate(model: Model) -> Model:
         finite(f"Joint {j.name!r}", j.parent_orientation, j.child_orientation)
         for a in j.axes:
             finite(f"Joint {j.name!r} {a.name}", a.axis)
-            bounded(f"Joint {j.name!r} {a.name} function", MAX_FUNCTION, "(rad or m)", *_function_numbers(a.function))
+            function(f"Joint {j.name!r} {a.name} function", a.function)
     for k in model.constraints:
-        bounded(f"Constraint {k.name!r} function", MAX_FUNCTION, "(rad or m)", k.scale_factor, *_function_numbers(k.function))
+        bounded(f"Constraint {k.name!r} scale_factor", MAX_FUNCTION, "", k.scale_factor)
+        function(f"Constraint {k.name!r} function", k.function)
     for m in model.muscles:
         where = f"Muscle {m.name!r}"
         bounded(f"{where} max_isometric_force", MAX_FORCE_N, "N", m.max_isometric_force)
@@ -91,7 +98,7 @@ def validate(model: Model) -> Model:
             bounded(f"{where} point {p.name!r}", MAX_LENGTH_M, "m", p.location)
             finite(f"{where} point {p.name!r}", *(p.condition[1:] if p.condition else ()))
             for _, f in p.moving or ():
-                bounded(f"{where} point {p.name!r} function", MAX_FUNCTION, "(rad or m)", *_function_numbers(f))
+                function(f"{where} point {p.name!r} function", f)
     return model
 
 
@@ -143,12 +150,16 @@ def _shown(a: np.ndarray) -> str:
     return f"{a.reshape(-1)[np.abs(a).argmax()]:g}"
 
 
-def _function_numbers(f) -> list:
-    """Every number stored in a function (knots, coefficients, nested functions')."""
+_STATED = {"value", "slope", "intercept", "x", "y", "coefficients", "scale"}  # what a function's file element says
+
+
+def _function_numbers(f, names: set | None = None) -> list:
+    """Every number stored in a function (knots, coefficients, nested functions'), or only those of `names`."""
     out = []
-    for v in vars(f).values():
-        if isinstance(v, (int, float, np.ndarray)) and not isinstance(v, bool):
-            out.append(v)
+    for k, v in vars(f).items():
+        if isinstance(v, (int, float, np.ndarray, tuple)) and not isinstance(v, bool):
+            if names is None or k in names:
+                out.append(v)
         elif hasattr(v, "__dict__") and callable(v):
-            out.extend(_function_numbers(v))
+            out.extend(_function_numbers(v, names))
     return out
