@@ -69,4 +69,6 @@ def read_json_model(path: Path) -> Model:
     except (ValueError, KeyError, TypeError, AttributeError, IndexError, OverflowError, RecursionError) as e:
         # a missing or mistyped field deep in the file: json's own message, or the field's name
         why = str(e).splitlines()[0][:100] if str(e) else ""
+        if isinstance(e, OverflowError):
+            why = "a number too large for a float"
         raise ModelError(f"{path.name}: malformed model file ({type(e).__name__}: {why})") from None
