@@ -24,7 +24,9 @@ def validate(model: Model) -> Model:
     every body's mass >= 0 (a massless body OpenSim 4.6 loads: the Soccer Kick model's swivel; a
     massless 4-link link is refused where the links are lumped, dynamics.planar) and its inertia
     symmetric with no negative principal moment (a zero one, a point mass or a thin rod, OpenSim 4.6
-    loads and uses: leg6dof9musc's toes, 0, 0, 0.0009)."""
+    loads and uses: leg6dof9musc's toes, 0, 0, 0.0009). Every magnitude within what a body can have (MAX_*:
+    past them the 4-link dynamics overflows, e.g. a mass centre at -1e308 made its mass matrix lose positive
+    definiteness), and every name a joint, muscle or constraint uses one the model has (_references)."""
     src = Path(model.source).name
     _references(model, src)
 
@@ -85,7 +87,7 @@ def validate(model: Model) -> Model:
             finite(f"Joint {j.name!r} {a.name}", a.axis)
             function(f"Joint {j.name!r} {a.name} function", a.function)
     for k in model.constraints:
-        bounded(f"Constraint {k.name!r} scale_factor", MAX_FUNCTION, "", k.scale_factor)
+        bounded(f"Constraint {k.name!r} scale_factor", MAX_FUNCTION, "(a factor)", k.scale_factor)
         function(f"Constraint {k.name!r} function", k.function)
     for m in model.muscles:
         where = f"Muscle {m.name!r}"
