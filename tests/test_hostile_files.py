@@ -164,6 +164,15 @@ def test_a_sagittal_csv_row_of_three_million_values_never_reaches_pandas(tmp_pat
     refused(InputError, lambda: trial.read_trial(f), "names.csv", "more than 100000 columns")
 
 
+@pytest.mark.parametrize("column", ["theta2", "momentum_transfer"])
+def test_a_400_digit_integer_in_a_sagittal_csv(tmp_path, column):
+    """pandas keeps it a Python int, which no float holds (found by scripts/fuzz_readers.py)."""
+    names = ["time", "theta1", "theta2", "theta3", "pelvic_tilt", "momentum_transfer"]
+    row = ["1" + "0" * 400 if c == column else "0" for c in names]
+    f = write(tmp_path, "big.csv", ",".join(names) + "\n" + ",".join(row) + "\n")
+    refused(InputError, lambda: trial.read_trial(f), "big.csv", "non-numeric")
+
+
 def test_a_billion_empty_lines_are_not_split(tmp_path):
     f = write(tmp_path, "tall.mot", b"endheader\ntime\tq\n" + b"\n" * (3 * 10**6))
     refused(InputError, lambda: recording.read_table(f), "tall.mot", "lines, more than the 2000000 read")

@@ -122,7 +122,7 @@ def read_sagittal_csv(path: str | Path) -> Trial:
     try:
         values = table[cols].to_numpy(dtype=float)
         time = table["time"].to_numpy(dtype=float)
-    except (ValueError, TypeError):
+    except (ValueError, TypeError, OverflowError):  # OverflowError: an integer of 400 digits
         raise InputError(f"{path.name}: a non-numeric angle or time") from None
     _check_time(time, path.name)
     postures = as_postures(values, where=path.name)
@@ -130,7 +130,7 @@ def read_sagittal_csv(path: str | Path) -> Trial:
     if "momentum_transfer" in table.columns:
         try:
             marked = table["momentum_transfer"].to_numpy(dtype=float) > 0.5
-        except (ValueError, TypeError):
+        except (ValueError, TypeError, OverflowError):
             raise InputError(f"{path.name}: a non-numeric momentum_transfer value (0 or 1)") from None
     return Trial(path.stem, time, postures, marked, "momentum transfer" if marked is not None else "")
 
