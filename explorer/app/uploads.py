@@ -96,10 +96,21 @@ def _context():
     with _ctx_lock:
         if _ctx is None:
             _ctx = multiprocessing.get_context("forkserver")
+            _same_package_in_children()
             # the readers fork from a process that holds the explorer and its compiled loops already
-            _ctx.set_forkserver_preload(["explorer.uploads", "explorer.dynamics.warm"])
+            _ctx.set_forkserver_preload(["explorer.app.uploads", "explorer.dynamics.warm"])
             _short_socket_folder()
         return _ctx
+
+
+def _same_package_in_children():
+    """The forkserver is a fresh interpreter, and Python 3.11's does not take the server's sys.path: a child
+    would import whichever `explorer` its default path finds (an installed copy, not the checkout launch.py
+    runs from). This package's folder goes first on PYTHONPATH for the processes started from here."""
+    root = str(Path(__file__).resolve().parents[2])
+    paths = [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p]
+    if paths[:1] != [root]:
+        os.environ["PYTHONPATH"] = os.pathsep.join([root, *(p for p in paths if p != root)])
 
 
 def _short_socket_folder():
@@ -138,6 +149,12 @@ def _stance_job(path: str, time):
     from explorer.trials import trial
 
     return trial.right_foot_stance(path, time)
+
+
+def _forces_job(path: str):
+    from explorer.trials import force_file
+
+    return force_file.read_force_file(path)
 
 
 def _session_job(path: str):
@@ -194,6 +211,13 @@ def read_trial_upload(name: str, data: bytes, model=None, *, max_bytes: int = MA
     if model is not None and model.osim_bytes is not None:
         model = replace(model, osim_bytes=None)  # the child needs the model, not its file's bytes too
     return run_reader(_trial_job, name, data, seconds, InputError, model)
+
+
+def read_forces_upload(name: str, data: bytes, *, max_bytes: int = MAX_BYTES, seconds: float = SECONDS):
+    """An uploaded OpenSim force file (.sto/.mot/.csv: StaticOptimization's, CMC's), read like a trial upload:
+    an explorer.trials.force_file.ForceFile."""
+    name = _checked(name, data, max_bytes, (".sto", ".mot", ".csv"))
+    return run_reader(_forces_job, name, data, seconds, InputError)
 
 
 def read_session_upload(name: str, data: bytes, *, max_bytes: int = SESSION_MAX_BYTES, seconds: float = SESSION_SECONDS,
