@@ -10,7 +10,7 @@ PKG = ROOT / "explorer"
 # Lowest first. A module may import its own layer and any layer before it in this list.
 LAYERS = ["errors", "jit", "memo", "osim", "paths", "dynamics", "analyses", "trials", "figures", "teaching",
           "app", "cli"]
-RANK = {name: i for i, name in enumerate(LAYERS)} | {"jit": 0, "memo": 0}  # errors, jit, memo: the floor
+RANK = {name: i for i, name in enumerate(LAYERS)} | {"jit": 0, "memo": 0, "files": 0}  # errors, jit, memo, files: the floor
 
 
 def module_name(path: Path) -> str:

@@ -57,7 +57,7 @@ def load_model(model: str | Path | None = None) -> Model:
 def read_json_model(path: Path) -> Model:
     """A model in the bundled JSON form; ModelError, one line naming the file, for anything else."""
     from explorer.files import read_capped
-    from explorer.osim.reader import MAX_OSIM_BYTES
+    from explorer.osim.sizes import MAX_OSIM_BYTES
 
     raw = read_capped(path, ModelError, MAX_OSIM_BYTES, missing="no such model file")
     try:

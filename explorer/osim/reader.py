@@ -16,7 +16,7 @@ from defusedxml import ElementTree as SafeET  # refuses entity expansion and ext
 
 from explorer.errors import ModelError
 from explorer.files import read_capped
-from explorer.osim import format3
+from explorer.osim import format3, sizes
 from explorer.osim import functions as fn
 from explorer.osim import joints as osim_joints
 from explorer.osim.model import Body, Coordinate, CoordinateCoupler, Joint, Mesh, Model, TransformAxis, WrapCylinder
@@ -27,10 +27,6 @@ _FUNCTION_TAGS = {"Constant", "LinearFunction", "SimmSpline", "NaturalCubicSplin
                   "PiecewiseLinearFunction", "MultiplierFunction", "PolynomialFunction"}
 _SCOPED_TAG = re.compile(rb"(</?[A-Za-z_][\w.-]*)::")
 _QUADRANTS = {"all", "x", "+x", "-x", "y", "+y", "-y", "z", "+z", "-z"}
-MAX_OSIM_BYTES = 32 * 2**20  # the bundled models are 0.4-0.9 MB (a session zip's cap for an .osim)
-MAX_BODIES = 2_000  # bodies, joints; a full-body model with hands has a few hundred
-MAX_FORCES = 10_000  # ForceSet elements; the largest models have a few hundred muscles
-MAX_PATH_POINTS = 20_000  # in all muscles; LaiUhlrich2022 has 1100 (each costs every evaluation: 10^4 take ~1 s)
 
 
 class _Reader(MuscleReading):
@@ -110,7 +106,7 @@ class _Reader(MuscleReading):
         return fn.gcv_spline(x, y, int(half))
 
     def read(self) -> Model:
-        data = read_capped(self.path, ModelError, MAX_OSIM_BYTES, missing="no such model file")
+        data = read_capped(self.path, ModelError, sizes.MAX_OSIM_BYTES, missing="no such model file")
         try:
             # OpenSim writes some nested property names with C++ scope (HuntCrossleyForce::ContactParametersSet),
             # which its own parser takes and a namespace-aware XML parser does not: spelt A__B here, read as before.
@@ -126,7 +122,7 @@ class _Reader(MuscleReading):
         if not version.isdigit() or int(version) < format3.OLDEST:
             raise self.fail(f"OpenSimDocument Version={version!r}: only format {format3.OLDEST}+ (OpenSim 2.3 and later) "
                             f"is read; open it in OpenSim 4 and save it again")
-        self.counted(model_el)
+        sizes.refuse_oversized(model_el, self.fail)
         format3.rename_old_types(model_el)
         if int(version) < 40000:
             format3.upgrade(model_el, self.fail)  # the 3.x layout rewritten into 4.x's, as OpenSim does on load
@@ -138,18 +134,6 @@ class _Reader(MuscleReading):
         gravity = self.floats(model_el, "gravity", "Model", 3, "0 -9.80665 0")
         return Model(model_el.get("name", self.path.stem), str(self.path), bodies, joints, coordinates, muscles, gravity,
                      constraints, ignored_forces=ignored)
-
-    def counted(self, model_el) -> None:
-        """A model of more bodies, joints, forces or path points than any musculoskeletal model has (10^5
-        muscles, a 10^4-deep chain of bodies) is refused before a single one is read."""
-        for what, paths, most in (("bodies", ("BodySet/objects/Body",), MAX_BODIES),
-                                  ("joints", ("JointSet/objects/*", "BodySet/objects/Body/Joint/*"), MAX_BODIES),
-                                  ("forces (muscles and other actuators)", ("ForceSet/objects/*", "ActuatorSet/objects/*"), MAX_FORCES),
-                                  ("path points", ("ForceSet/objects/*/GeometryPath/PathPointSet/objects/*",
-                                                   "ActuatorSet/objects/*/GeometryPath/PathPointSet/objects/*"), MAX_PATH_POINTS)):
-            n = sum(len(model_el.findall(p)) for p in paths)
-            if n > most:
-                raise self.fail(f"{n} {what}, more than the {most} read")
 
     def constraints(self, model_el, coordinates) -> tuple[CoordinateCoupler, ...]:
         out = []
@@ -267,7 +251,7 @@ class _Reader(MuscleReading):
                         coordinates[c.name] = Coordinate(c.name, c.default, c.range, c.locked, rotational=False)
             joints.append(Joint(name, parent, child, pt, po, ct, co, tuple(coords), axes,
                                 held=j.tag if j.tag in osim_joints.HELD else None))
-        return _topological(joints, self), coordinates
+        return sizes.topological(joints, self.fail), coordinates
 
     def transform_axes(self, j, where, coords) -> tuple[TransformAxis, ...]:
         """A CustomJoint's six axes; a constant one (no coordinate: Scale writes every one wrapped
@@ -307,28 +291,6 @@ class _Reader(MuscleReading):
 
 def _function_elements(el) -> list:
     return [c for c in el if c.tag in _FUNCTION_TAGS or c.tag.endswith("Function") or c.tag.endswith("Spline")]
-
-
-def _topological(joints: list[Joint], reader: _Reader) -> tuple[Joint, ...]:
-    """The joints ordered parent before child (breadth first from ground), in time linear in their number."""
-    by_parent: dict[str, list[int]] = {}
-    for i, j in enumerate(joints):
-        by_parent.setdefault(j.parent, []).append(i)
-    placed, order, frontier = {"ground"}, [], ["ground"]
-    while frontier:  # one depth at a time, each in file order
-        ready = sorted(i for body in frontier for i in by_parent.pop(body, ()))
-        frontier = []
-        for i in ready:
-            j = joints[i]
-            if j.child in placed:
-                raise reader.fail(f"joint {j.name!r}: body {j.child!r} has two parent joints")
-            placed.add(j.child)
-            order.append(j)
-            frontier.append(j.child)
-    if len(order) < len(joints):
-        j = joints[min(i for rest in by_parent.values() for i in rest)]
-        raise reader.fail(f"joint {j.name!r}: parent {j.parent!r} is never placed (a loop or a missing joint)")
-    return tuple(order)
 
 
 def read_osim(path: str | Path) -> Model:
