@@ -48,12 +48,27 @@ def load_model(model: str | Path | None = None) -> Model:
         return from_json(json.loads(path.read_text()), str(path))
     path = Path(key)
     if path.suffix.lower() == ".json":
-        try:
-            return from_json(json.loads(path.read_text()), str(path))
-        except FileNotFoundError:
-            raise ModelError(f"{path}: no such model file") from None
-        except (json.JSONDecodeError, KeyError, TypeError) as e:
-            raise ModelError(f"{path.name}: malformed model file ({e})") from None
+        return read_json_model(path)
     if path.suffix.lower() != ".osim":
         raise ModelError(f"unknown model {key!r}: use {', '.join(BUNDLED)} or a path to an .osim file")
     return read_osim(path)
+
+
+def read_json_model(path: Path) -> Model:
+    """A model in the bundled JSON form; ModelError, one line naming the file, for anything else."""
+    from explorer.files import read_capped
+    from explorer.osim.sizes import MAX_OSIM_BYTES
+
+    raw = read_capped(path, ModelError, MAX_OSIM_BYTES, missing="no such model file")
+    try:
+        return from_json(json.loads(raw), str(path))
+    except ModelError as e:  # a function's own refusal ("SimmSpline: ...") named by the file too
+        if str(e).startswith(path.name):
+            raise
+        raise ModelError(f"{path.name}: {str(e).splitlines()[0]}") from None
+    except (ValueError, KeyError, TypeError, AttributeError, IndexError, OverflowError, RecursionError) as e:
+        # a missing or mistyped field deep in the file: json's own message, or the field's name
+        why = str(e).splitlines()[0][:100] if str(e) else ""
+        if isinstance(e, OverflowError):
+            why = "a number too large for a float"
+        raise ModelError(f"{path.name}: malformed model file ({type(e).__name__}: {why})") from None

@@ -15,7 +15,8 @@ import numpy as np
 from defusedxml import ElementTree as SafeET  # refuses entity expansion and external entities
 
 from explorer.errors import ModelError
-from explorer.osim import format3
+from explorer.files import read_capped
+from explorer.osim import format3, sizes
 from explorer.osim import functions as fn
 from explorer.osim import joints as osim_joints
 from explorer.osim.model import Body, Coordinate, CoordinateCoupler, Joint, Mesh, Model, TransformAxis, WrapCylinder
@@ -105,12 +106,11 @@ class _Reader(MuscleReading):
         return fn.gcv_spline(x, y, int(half))
 
     def read(self) -> Model:
+        data = read_capped(self.path, ModelError, sizes.MAX_OSIM_BYTES, missing="no such model file")
         try:
             # OpenSim writes some nested property names with C++ scope (HuntCrossleyForce::ContactParametersSet),
             # which its own parser takes and a namespace-aware XML parser does not: spelt A__B here, read as before.
-            root = SafeET.fromstring(_SCOPED_TAG.sub(rb"\1__", self.path.read_bytes()))
-        except FileNotFoundError:
-            raise ModelError(f"{self.path}: no such model file") from None
+            root = SafeET.fromstring(_SCOPED_TAG.sub(rb"\1__", data))
         except SafeET.ParseError as e:
             raise ModelError(f"{self.path.name}: not well-formed XML ({e})") from None
         except Exception as e:  # defusedxml's entity refusals and the like
@@ -122,6 +122,7 @@ class _Reader(MuscleReading):
         if not version.isdigit() or int(version) < format3.OLDEST:
             raise self.fail(f"OpenSimDocument Version={version!r}: only format {format3.OLDEST}+ (OpenSim 2.3 and later) "
                             f"is read; open it in OpenSim 4 and save it again")
+        sizes.refuse_oversized(model_el, self.fail)
         format3.rename_old_types(model_el)
         if int(version) < 40000:
             format3.upgrade(model_el, self.fail)  # the 3.x layout rewritten into 4.x's, as OpenSim does on load
@@ -250,7 +251,7 @@ class _Reader(MuscleReading):
                         coordinates[c.name] = Coordinate(c.name, c.default, c.range, c.locked, rotational=False)
             joints.append(Joint(name, parent, child, pt, po, ct, co, tuple(coords), axes,
                                 held=j.tag if j.tag in osim_joints.HELD else None))
-        return _topological(joints, self), coordinates
+        return sizes.topological(joints, self.fail), coordinates
 
     def transform_axes(self, j, where, coords) -> tuple[TransformAxis, ...]:
         """A CustomJoint's six axes; a constant one (no coordinate: Scale writes every one wrapped
@@ -268,9 +269,12 @@ class _Reader(MuscleReading):
             if cs and cs[0] not in coords:
                 raise self.fail(f"{aw}: coordinate {cs[0]!r} is not one of this joint's")
             axis = self.floats(ta, "axis", aw, 3)
-            norm = np.linalg.norm(axis)
-            if norm == 0:
+            largest = np.abs(axis).max()
+            if largest == 0:
                 raise self.fail(f"{aw}: zero axis")
+            if largest > 1e100:  # a component of 1e308 would overflow the norm (a unit-sized axis is left bit for bit)
+                axis = axis / largest
+            norm = np.linalg.norm(axis)
             if _function_elements(ta):
                 f = self.function(ta, aw)
             else:  # as OpenSim's SpatialTransform: the identity of its coordinate, or 0 without one
@@ -289,21 +293,10 @@ def _function_elements(el) -> list:
     return [c for c in el if c.tag in _FUNCTION_TAGS or c.tag.endswith("Function") or c.tag.endswith("Spline")]
 
 
-def _topological(joints: list[Joint], reader: _Reader) -> tuple[Joint, ...]:
-    placed, order, pending = {"ground"}, [], list(joints)
-    while pending:
-        ready = [j for j in pending if j.parent in placed]
-        if not ready:
-            raise reader.fail(f"joint {pending[0].name!r}: parent {pending[0].parent!r} is never placed (a loop or a missing joint)")
-        for j in ready:
-            if j.child in placed:
-                raise reader.fail(f"joint {j.name!r}: body {j.child!r} has two parent joints")
-            placed.add(j.child)
-            order.append(j)
-            pending.remove(j)
-    return tuple(order)
-
-
 def read_osim(path: str | Path) -> Model:
     """Parse an OpenSim 4.x (or 3.x, 2.3-2.4) model file."""
-    return validate(_Reader(Path(path)).read())
+    path = Path(path)
+    try:
+        return validate(_Reader(path).read())
+    except RecursionError:  # elements nested thousands deep (a muscle's curve parameters are read recursively)
+        raise ModelError(f"{path.name}: elements nested too deeply to be a model") from None

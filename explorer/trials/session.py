@@ -26,6 +26,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path, PurePosixPath
 
 from explorer.errors import InputError, ModelError
+from explorer.files import MAX_FLOW_DEPTH, flow_depth, read_capped
 from explorer.osim.loading import ASSETS
 from explorer.osim.model import Model
 from explorer.osim.reader import read_osim
@@ -117,16 +118,21 @@ def _metadata(path: Path, where: str) -> dict:
         return {}
     import yaml
 
-    data = path.read_bytes()
-    if len(data) > MAX_BYTES[".yaml"]:
-        raise InputError(f"{where}/{METADATA}: {_size(len(data))}, over the {_size(MAX_BYTES['.yaml'])} limit")
+    try:
+        data = read_capped(path, InputError, MAX_BYTES[".yaml"])
+    except InputError as e:  # a link to /dev/zero, a file too large: named as the session's file
+        raise InputError(f"{where}/{METADATA}: {str(e).split(': ', 1)[-1]}") from None
     try:
         text = data.decode("utf-8-sig")
+        if flow_depth(text) > MAX_FLOW_DEPTH:
+            raise InputError(f"{where}/{METADATA}: brackets nested more than {MAX_FLOW_DEPTH} deep; not metadata")
         if any(isinstance(ev, yaml.AliasEvent) for ev in yaml.parse(text, Loader=yaml.SafeLoader)):
             raise InputError(f"{where}/{METADATA}: YAML aliases are not accepted")
         meta = yaml.safe_load(text)
     except UnicodeDecodeError:
         raise InputError(f"{where}/{METADATA}: not a text file") from None
+    except RecursionError:
+        raise InputError(f"{where}/{METADATA}: nested too deeply to be metadata") from None
     except yaml.YAMLError as e:
         raise InputError(f"{where}/{METADATA}: not valid YAML ({str(e).splitlines()[0]})") from None
     if meta is None:
@@ -140,10 +146,18 @@ def _positive(meta: dict, key: str, where: str, notes: list) -> float | None:
     if key not in meta or meta[key] is None:
         return None
     v = meta[key]
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not _finite(v) or v <= 0:
         notes.append(f"{METADATA}: {key} {str(v)[:40]!r} is not a positive number (ignored)")
         return None
     return float(v)
+
+
+def _finite(v) -> bool:
+    """A float or int a float can hold, finite (YAML reads 10**400 as an int, 1e400 as inf)."""
+    try:
+        return math.isfinite(float(v))
+    except OverflowError:
+        return False
 
 
 def _the_model(folder: Path, meta: dict, where: str) -> Path:

@@ -11,6 +11,7 @@ exists: nothing half-read ever reaches a caller.
 
 from __future__ import annotations
 
+import io
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -18,6 +19,7 @@ import numpy as np
 
 from explorer.dynamics.posture import OPENSIM_COORDINATES, POSTURE_COLUMNS, as_postures, sagittal_angles
 from explorer.errors import InputError
+from explorer.files import read_capped
 from explorer.osim.loading import ASSETS
 from explorer.trials import recording
 from explorer.trials.phases import Repetitions, com_over_foot, find_repetitions, rate_hz
@@ -105,11 +107,11 @@ def read_sagittal_csv(path: str | Path) -> Trial:
     import pandas as pd
 
     path = Path(path)
+    raw = read_capped(path, InputError)
+    _check_csv_size(raw, path.name)
     try:
-        table = pd.read_csv(path, comment="#")
-    except FileNotFoundError:
-        raise InputError(f"{path}: no such file") from None
-    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as e:
+        table = pd.read_csv(io.BytesIO(raw), comment="#")
+    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError, ValueError, OverflowError) as e:
         raise InputError(f"{path.name}: not a readable CSV ({str(e).splitlines()[0]})") from None
     table.columns = [str(c).strip() for c in table.columns]
     need = ["time", "theta1", "theta2", "theta3", "pelvic_tilt"]
@@ -120,12 +122,37 @@ def read_sagittal_csv(path: str | Path) -> Trial:
     try:
         values = table[cols].to_numpy(dtype=float)
         time = table["time"].to_numpy(dtype=float)
-    except ValueError:
+    except (ValueError, TypeError, OverflowError):  # OverflowError: an integer of 400 digits
         raise InputError(f"{path.name}: a non-numeric angle or time") from None
     _check_time(time, path.name)
     postures = as_postures(values, where=path.name)
-    marked = table["momentum_transfer"].to_numpy(dtype=float) > 0.5 if "momentum_transfer" in table.columns else None
+    marked = None
+    if "momentum_transfer" in table.columns:
+        try:
+            marked = table["momentum_transfer"].to_numpy(dtype=float) > 0.5
+        except (ValueError, TypeError, OverflowError):
+            raise InputError(f"{path.name}: a non-numeric momentum_transfer value (0 or 1)") from None
     return Trial(path.stem, time, postures, marked, "momentum transfer" if marked is not None else "")
+
+
+def _check_csv_size(raw: bytes, where: str) -> None:
+    """The limits of recording.read_table on a CSV's bytes before pandas reads them: lines, columns, and no
+    data row wider than its header by more than a trailing comma (pandas takes minutes over a row of 10^5)."""
+    n_lines = raw.count(b"\n") + raw.count(b"\r")
+    if n_lines > recording.MAX_LINES:
+        raise InputError(f"{where}: {n_lines} lines, more than the {recording.MAX_LINES} read")
+    width = None
+    for k, line in enumerate(raw.split(b"\n")):
+        line = line.split(b"#", 1)[0]  # pandas' comment="#": the rest of a line is a comment
+        if not line.strip():
+            continue
+        n = line.count(b",") + 1
+        if width is None:  # the column names
+            if n > recording.MAX_COLUMNS:
+                raise InputError(f"{where}: more than {recording.MAX_COLUMNS} columns")
+            width = n
+        elif n > width + 1:
+            raise InputError(f"{where}: line {k + 1} has {n} values for {width} columns")
 
 
 def written_for(path: str | Path) -> str | None:
@@ -154,12 +181,12 @@ SAGITTAL_CSV = ("theta0", "theta1", "theta2", "theta3", "pelvic_tilt")
 def _sagittal_csv(path: Path) -> bool:
     """A CSV of sagittal angles (a theta column in its header row), not of OpenSim coordinates."""
     try:
-        with open(path, encoding="utf-8-sig", errors="replace") as f:
-            for line in f:
-                if line.strip() and not line.lstrip().startswith("#"):
-                    return "=" not in line and any(c.strip() in SAGITTAL_CSV for c in line.split(","))
-    except OSError:
-        pass  # read_sagittal_csv says what is wrong
+        head = read_capped(path, InputError)[:1 << 16].decode("utf-8-sig", errors="replace")
+    except InputError:
+        return True  # read_sagittal_csv says what is wrong
+    for line in head.splitlines():
+        if line.strip() and not line.lstrip().startswith("#"):
+            return "=" not in line and any(c.strip() in SAGITTAL_CSV for c in line.split(","))
     return True
 
 
