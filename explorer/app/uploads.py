@@ -12,6 +12,7 @@ under the name it was uploaded with this time).
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import multiprocessing
 import os
@@ -95,22 +96,36 @@ def _context():
     global _ctx
     with _ctx_lock:
         if _ctx is None:
-            _ctx = multiprocessing.get_context("forkserver")
-            _same_package_in_children()
+            ctx = multiprocessing.get_context("forkserver")
             # the readers fork from a process that holds the explorer and its compiled loops already
-            _ctx.set_forkserver_preload(["explorer.app.uploads", "explorer.dynamics.warm"])
+            ctx.set_forkserver_preload(["explorer.app.uploads", "explorer.dynamics.warm"])
             _short_socket_folder()
+            with _same_package_in_children():
+                from multiprocessing import forkserver
+
+                forkserver.ensure_running()  # started now, with this package first on its path
+            _ctx = ctx
         return _ctx
 
 
+@contextlib.contextmanager
 def _same_package_in_children():
     """The forkserver is a fresh interpreter, and Python 3.11's does not take the server's sys.path: a child
     would import whichever `explorer` its default path finds (an installed copy, not the checkout launch.py
-    runs from). This package's folder goes first on PYTHONPATH for the processes started from here."""
+    runs from). This package's folder goes first on PYTHONPATH while the forkserver starts (it and every
+    reader forked from it keep it); this process's own environment is then put back as it was, so that no
+    other process it starts inherits the change."""
     root = str(Path(__file__).resolve().parents[2])
-    paths = [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p]
-    if paths[:1] != [root]:
-        os.environ["PYTHONPATH"] = os.pathsep.join([root, *(p for p in paths if p != root)])
+    old = os.environ.get("PYTHONPATH")
+    paths = [p for p in (old or "").split(os.pathsep) if p]
+    os.environ["PYTHONPATH"] = os.pathsep.join([root, *(p for p in paths if p != root)])
+    try:
+        yield
+    finally:
+        if old is None:
+            os.environ.pop("PYTHONPATH", None)
+        else:
+            os.environ["PYTHONPATH"] = old
 
 
 def _short_socket_folder():

@@ -231,9 +231,13 @@ def test_the_readers_import_the_same_explorer_as_the_server(tmp_path):
 
     code = (f"import sys; sys.path.insert(0, {str(ROOT)!r})\n"
             "from explorer.app import uploads\n"
+            "import os\n"
             "with uploads._context().Pool(1) as pool:\n"
-            "    print(pool.apply(eval, (\"__import__('explorer').__file__\",)))\n")
+            "    print(pool.apply(eval, (\"__import__('explorer').__file__\",)))\n"
+            "print(os.environ.get('PYTHONPATH'))\n")
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=240, cwd=tmp_path, env=env)
     assert out.returncode == 0, out.stderr[-800:]
-    assert out.stdout.split()[-1] == str(ROOT / "explorer" / "__init__.py")
+    child, own = out.stdout.split()[-2:]
+    assert child == str(ROOT / "explorer" / "__init__.py")
+    assert own == "None"  # the server's own environment is left as it was: its other children inherit nothing

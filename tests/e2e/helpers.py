@@ -52,6 +52,13 @@ def wait_text(page, text, timeout=15000):
     page.wait_for_function("t => document.body.innerText.includes(t)", arg=text, timeout=timeout)
 
 
+def wait_image(page, width: int, height: int, timeout=30000):
+    """Until an image of that natural size is on the page (a figure drawn after its folder opened)."""
+    page.wait_for_function(
+        "s => [...document.images].some(i => i.naturalWidth === s[0] && i.naturalHeight === s[1])", arg=[width, height],
+        timeout=timeout)
+
+
 def image_of_size(page, width: int, height: int) -> str:
     """The src of the only image of that natural size (a figure rendered at a known size)."""
     srcs = page.eval_on_selector_all(

@@ -9,7 +9,7 @@ import time
 import numpy as np
 import pytest
 from conftest import open_page, start_server
-from helpers import body, derived_angles, image_of_size, open_folder, slider_values, wait_change, wait_text
+from helpers import body, derived_angles, image_of_size, open_folder, slider_values, wait_change, wait_image, wait_text
 
 from explorer.osim.loading import bundled_osim
 from explorer.trials.trial import TRIALS_DIR
@@ -263,6 +263,7 @@ def test_sum_groups_and_valid_model_upload(page):
     open_folder(page, "Model & groups")
     open_folder(page, "Trial")
     wait_text(page, "Model gait2354 (")
+    wait_image(page, 460, 480)  # the Trial folder's timeline, drawn once the folder is open (a loaded machine: later)
     fig0 = fig4_src(page)
     page.get_by_text("Sum muscle groups", exact=True).locator("xpath=ancestor::*[.//input[@type='checkbox']][1]") \
         .locator("input[type=checkbox]").first.check()
