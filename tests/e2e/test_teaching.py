@@ -17,7 +17,12 @@ def text_input(page, label):
 
 
 def click(page, name):
-    page.get_by_role("button", name=name, exact=True).first.click()
+    """Click a button as a person would: scrolled to the middle of the side panel first. Left where Playwright's own
+    scrolling puts it, a button deep in open folders can sit at the panel's edge, and the panel's frame (its
+    bordered Paper) took every click for 30 s on a loaded machine."""
+    button = page.get_by_role("button", name=name, exact=True).first
+    button.evaluate("e => e.scrollIntoView({block: 'center'})")
+    button.click()
 
 
 def wait_text(page, needle, timeout=20.0):

@@ -6,7 +6,7 @@ presenter's view to a follower's state through the state's methods."""
 
 from __future__ import annotations
 
-from explorer.analyses.quantities import QUANTITIES
+from explorer.analyses.quantities import any_quantity
 from explorer.teaching.class_results import new_label, shares_markdown, to_csv
 from explorer.teaching.classroom import SharedView
 from explorer.teaching.predict_reveal import ANSWERS, Poll
@@ -131,7 +131,7 @@ class ClassroomPanel:
         view, quantity = self.state.view, self.state.quantity
         res = view.result
         choices = [m for m, t in zip(res.muscles, res.trunk) if not t]
-        q = QUANTITIES[quantity]
+        q = any_quantity(quantity)  # a trial's colouring is refused in one line (a posture's question)
         values = view.values if view.quantity.label == q.label else q.of(res, view.model)[0]
         poll = Poll(self.question.value, quantity, choices, self.answer.value, posture=res.postures[0],
                     values=values, muscles=res.muscles, exclude=res.trunk)
