@@ -98,3 +98,12 @@ def open_folder(page, name):
     title = page.get_by_text(name, exact=True).first
     title.click()
     page.wait_for_timeout(400)
+
+
+def click_button(page, name):
+    """Click a button as a person would: scrolled to the middle of the side panel first. Left where Playwright's own
+    scrolling puts it, a button deep in open folders (Classroom > Presenter > Predict, then reveal) can sit at the
+    panel's edge on a loaded machine, where the panel's frame (its bordered Paper) took every click for 30 s."""
+    button = page.get_by_role("button", name=name, exact=True).first
+    button.evaluate("e => e.scrollIntoView({block: 'center'})")
+    button.click()

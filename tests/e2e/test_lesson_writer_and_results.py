@@ -8,7 +8,7 @@ import io
 
 import pytest
 from conftest import open_page, start_server, stop_server
-from helpers import derived_angles, open_folder, set_slider_number
+from helpers import click_button, derived_angles, open_folder, set_slider_number
 
 CODE = "TEACH2"
 
@@ -18,7 +18,7 @@ def field(page, label, tag="input"):
 
 
 def click(page, name):
-    page.get_by_role("button", name=name, exact=True).first.click()
+    click_button(page, name)
 
 
 def wait_text(page, needle, timeout=20.0):

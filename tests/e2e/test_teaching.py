@@ -7,7 +7,7 @@ import time
 
 import pytest
 from conftest import open_page
-from helpers import derived_angles, open_folder, set_slider_number, slider_values
+from helpers import click_button, derived_angles, open_folder, set_slider_number, slider_values
 
 CODE = "TEACH1"
 
@@ -17,12 +17,7 @@ def text_input(page, label):
 
 
 def click(page, name):
-    """Click a button as a person would: scrolled to the middle of the side panel first. Left where Playwright's own
-    scrolling puts it, a button deep in open folders can sit at the panel's edge, and the panel's frame (its
-    bordered Paper) took every click for 30 s on a loaded machine."""
-    button = page.get_by_role("button", name=name, exact=True).first
-    button.evaluate("e => e.scrollIntoView({block: 'center'})")
-    button.click()
+    click_button(page, name)
 
 
 def wait_text(page, needle, timeout=20.0):
