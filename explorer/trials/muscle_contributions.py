@@ -179,7 +179,7 @@ def muscle_contributions(model: Model, trial: Trial | str | Path, options: Optio
     reps = repetitions(trial, probe)
     computed, how = feet_only_frames(trial, reps)
     notes = [how]
-    file_forces, source = None, f"static optimization (p = {exponent:g}, {so.DEFAULT_SOLVER if exponent == 2 else 'SLSQP'})"
+    file_forces, source = None, f"static optimization (p = {exponent:g}, {solver if exponent == 2 else 'SLSQP'})"
     if forces is not None:
         from explorer.trials import force_file as ff
 

@@ -105,6 +105,14 @@ def test_both_legs_share_the_torques(gait2354, sts):
     assert np.nanmean(both.pivot.forces[k]) < np.nanmean(sts.pivot.forces[k])
 
 
+def test_another_solver_is_named_and_agrees(gait2354, sts):
+    short = replace(sts.trial, time=sts.trial.time[:400], postures=sts.trial.postures[:400])
+    ours, other = (muscle_contributions(gait2354, short, solver=s) for s in ("daqp", "quadprog"))
+    assert other.forces_source == "static optimization (p = 2, quadprog)"
+    k = ours.computed
+    assert np.abs(ours.pivot.forces[k] - other.pivot.forces[k]).max() < 1e-3  # N
+
+
 def test_another_exponent(gait2354, sts):
     short = replace(sts.trial, time=sts.trial.time[:400], postures=sts.trial.postures[:400])
     p3 = muscle_contributions(gait2354, short, exponent=3.0)
