@@ -37,7 +37,7 @@ sys.path.insert(0, str(ROOT))
 
 import viser  # noqa: E402
 
-from tests.viser_ws import ViserClient  # noqa: E402
+from tests.support.viser_ws import ViserClient  # noqa: E402
 
 THETA1 = "\u03b81"
 TILT = "Pelvic tilt"
