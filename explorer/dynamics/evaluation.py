@@ -62,7 +62,7 @@ class Result:
     foot_position: np.ndarray  # (N,) (x_A - x_COM) / leg length
     planar: planar.PlanarModel
     bodies: tuple[str, ...]
-    body_transforms: np.ndarray  # (N, B, 4, 4) ground, pivot at the origin
+    body_poses: distinct_poses.PosePool = field(repr=False)  # the body transforms as OpenSim places them (body_transforms)
     path_start: np.ndarray  # (M,) first path point of each muscle
     trunk: np.ndarray  # (M,) bool: acts inside the rigid HAT (zero potential by construction)
     compiled: CompiledModel = field(repr=False)  # what computed it (the model, its skeleton and paths)
@@ -81,6 +81,11 @@ class Result:
         return path_geometry(self)[1]
 
     @property
+    def body_transforms(self) -> np.ndarray:
+        """(N, B, 4, 4) body to ground, pivot at the origin (gathered from `body_poses` on first use; drawing)."""
+        return _shifted_transforms(self)
+
+    @property
     def support(self) -> np.ndarray:
         """(N, M) vertical COM acceleration per newton."""
         return self.task_potentials[:, 1]
@@ -89,6 +94,13 @@ class Result:
     def progression(self) -> np.ndarray:
         """(N, M) horizontal (anterior) COM acceleration per newton."""
         return self.task_potentials[:, 0]
+
+
+@per_instance
+def _shifted_transforms(res: Result) -> np.ndarray:
+    x = res.body_poses.transforms()
+    x[..., :2, 3] += res.planar.shift[:, None]
+    return x
 
 
 @per_instance
@@ -129,8 +141,9 @@ def evaluate(model: Model | CompiledModel, postures, pivot: str = "B", bilateral
         geom = muscles.muscle_geometry(sk, ps, poses, q, wrt)
         lengths, arms, points, active, wrapped = geom.lengths, geom.moment_arms, geom.points, geom.active, geom.wrapped_points
     else:  # many postures: each muscle once per distinct pose of the joints it crosses
-        poses = distinct_poses.forward_kinematics_distinct(sk, q)
-        lengths, arms = distinct_poses.lengths_and_moment_arms(sk, ps, q, wrt)
+        codes: dict = {}  # each coordinate column's distinct values, found once for both
+        poses = distinct_poses.pose_pool(sk, q, codes)
+        lengths, arms = distinct_poses.lengths_and_moment_arms(sk, ps, q, wrt, codes)
     pm = planar.planar_model(sk, poses, landmarks, opts.contact, opts.bilateral)
     jv = planar.link_com_jacobians(pm)
     mm = planar.mass_matrix(pm, jv)
@@ -138,8 +151,7 @@ def evaluate(model: Model | CompiledModel, postures, pivot: str = "B", bilateral
     r = potentials.generalized_forces(arms, opts.contact, mapping.signs, ankle_rates)
     # Place the model as OpenSim would with pelvis_tx/ty moved so that the pivot sits at the origin.
     shift3 = np.concatenate([pm.shift, np.zeros((n, 1))], axis=1)
-    transforms = poses.transforms  # this call's own array, no longer needed unshifted: shifted in place
-    transforms[..., :3, 3] += shift3[:, None]
+    pool = poses if isinstance(poses, distinct_poses.PosePool) else distinct_poses.PosePool.of(poses.transforms)
     for c, k in (("pelvis_tx", 0), ("pelvis_ty", 1)):
         if c in sk.coordinate_names:
             q[:, sk.coordinate_index(c)] += pm.shift[:, k]
@@ -153,7 +165,7 @@ def evaluate(model: Model | CompiledModel, postures, pivot: str = "B", bilateral
         lengths=lengths, moment_arms=arms, mass_matrix=mm, com_jacobian=jac,
         generalized_forces=r, joint_potentials=jp, task_potentials=potentials.task_potentials(jac, jp),
         com=planar.whole_body_com(pm), foot_position=planar.foot_position(pm), planar=pm, bodies=sk.bodies,
-        body_transforms=transforms, path_start=ps.start, trunk=trunk, compiled=cm,
+        body_poses=pool, path_start=ps.start, trunk=trunk, compiled=cm,
         placed_paths=None if points is None else (points + shift3[:, None], active,
                                                    None if wrapped is None else wrapped + shift3[:, None]),
     )

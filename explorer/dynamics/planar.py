@@ -27,6 +27,7 @@ from explorer.jit import jit
 from explorer.memo import per_instance
 from explorer.osim.meshes import body_meshes
 from explorer.osim.model import Model
+from explorer.paths.distinct_poses import PosePool
 from explorer.paths.kinematics import Poses, Skeleton
 
 LINK_NAMES = ("foot", "shank", "thigh", "HAT")
@@ -111,47 +112,47 @@ class PlanarModel:
 
 
 @jit
-def _lumped_links(x, point_body, local, inertia, mass, link, fraction, factor, points, com, izz):
-    """Under body transforms x (N, B', 4, 4): points (N, P, 2), the ground x, y of body-frame points
+def _lumped_links(pool, rows, point_body, local, inertia, mass, link, fraction, factor, points, com, izz):
+    """Under body transforms pool[rows[n, b]] (n of N postures, b of B' bodies): points (N, P, 2), the ground x, y of body-frame points
     `local` (P, 3) fixed in bodies `point_body` (the first B: each body's COM); each link's COM
     (N, 4, 2), the mass-weighted mean of its bodies' (`fraction`: a body's share of its link's
     mass), and its inertia about it (N, 4), sum over its bodies of r_z I r_z^T (about the ground z
     axis, r_z the third row of R) + m d^2 (parallel axes, in-plane distance), times `factor`."""
     nb = mass.shape[0]
-    for n in range(x.shape[0]):
+    for n in range(rows.shape[0]):
         for p in range(point_body.shape[0]):
-            b = point_body[p]
+            xb = pool[rows[n, point_body[p]]]
             for r in range(2):
-                points[n, p, r] = (x[n, b, r, 0] * local[p, 0] + x[n, b, r, 1] * local[p, 1]
-                                   + x[n, b, r, 2] * local[p, 2] + x[n, b, r, 3])
+                points[n, p, r] = xb[r, 0] * local[p, 0] + xb[r, 1] * local[p, 1] + xb[r, 2] * local[p, 2] + xb[r, 3]
         com[n, :, :] = 0.0
         izz[n, :] = 0.0
         for k in range(nb):
             com[n, link[k], 0] += fraction[k] * points[n, k, 0]
             com[n, link[k], 1] += fraction[k] * points[n, k, 1]
         for k in range(nb):
-            b, l = point_body[k], link[k]
+            xb, l = pool[rows[n, point_body[k]]], link[k]
             own = 0.0
             for i in range(3):
                 for j in range(3):
-                    own += x[n, b, 2, i] * inertia[k, i, j] * x[n, b, 2, j]
+                    own += xb[2, i] * inertia[k, i, j] * xb[2, j]
             dx, dy = points[n, k, 0] - com[n, l, 0], points[n, k, 1] - com[n, l, 1]
             izz[n, l] += own + mass[k] * (dx * dx + dy * dy)
         for l in range(4):
             izz[n, l] *= factor[l]
 
 
-def planar_model(sk: Skeleton, poses: Poses, landmarks: FootLandmarks, contact: Contact = Contact(),
+def planar_model(sk: Skeleton, poses: Poses | PosePool, landmarks: FootLandmarks, contact: Contact = Contact(),
                  bilateral: bool = False) -> PlanarModel:
-    x = poses.transforms
+    """The 4 links at the N postures of `poses` (Poses, or a PosePool of the same transforms)."""
+    pool = poses if isinstance(poses, PosePool) else PosePool.of(np.ascontiguousarray(poses.transforms))
     mp = _mass_properties(sk, bilateral)
     nb = len(mp.body_mass)
     # Every point fixed in a body that the model needs, placed at once: the bodies' COMs, the
     # ankle, knee and hip centres (each its child frame's origin) and the heel and toe landmarks.
     local = np.concatenate([mp.point_local, landmarks.heel[None], landmarks.toe[None]])
-    n = len(x)
+    n = len(pool.rows)
     points, com, inertia = np.empty((n, len(local), 2)), np.empty((n, 4, 2)), np.empty((n, 4))
-    _lumped_links(np.ascontiguousarray(x), mp.point_body, local, mp.body_inertia, mp.body_mass, mp.link_of_body,
+    _lumped_links(np.ascontiguousarray(pool.pool), pool.rows, mp.point_body, local, mp.body_inertia, mp.body_mass, mp.link_of_body,
                   mp.fraction, mp.factor, points, com, inertia)
     ankle, knee, hip, heel, toe = (points[:, nb + i] for i in range(5))
     ct = toe - heel
@@ -168,14 +169,24 @@ def link_com_jacobians(pm: PlanarModel) -> np.ndarray:
     """(N, 4, 2, n) d(link COM)/d(theta) for the free joints (Eqs. 7, 9): column j of link i is
     z x (c_i - joint_j) when joint j is proximal to link i, else zero."""
     free = pm.free_joints
-    joints = pm.joints[:, free[0]:]  # (N, n, 2): free joints are contiguous
-    rel_x = pm.link_com[:, :, None, 0] - joints[:, None, :, 0]  # (N, 4, n)
-    rel_y = pm.link_com[:, :, None, 1] - joints[:, None, :, 1]
-    proximal = free[None, :] <= np.arange(4)[:, None]  # (4, n)
-    jv = np.empty(rel_x.shape[:2] + (2,) + rel_x.shape[2:])
-    np.multiply(-rel_y, proximal, out=jv[:, :, 0])  # z x (x, y) = (-y, x)
-    np.multiply(rel_x, proximal, out=jv[:, :, 1])
+    n, dof = len(pm.joints), len(free)
+    jv = np.empty((n, 4, 2, dof))
+    _link_com_jacobians(np.ascontiguousarray(pm.link_com), np.ascontiguousarray(pm.joints), int(free[0]), jv)
     return jv
+
+
+@jit
+def _link_com_jacobians(link_com, joints, first, jv):
+    """jv[p, i, :, j] = z x (c_i - joint_(first + j)) = (-y, x) for joints proximal to link i, else 0."""
+    for p in range(link_com.shape[0]):
+        for i in range(4):
+            for j in range(jv.shape[3]):
+                if first + j <= i:
+                    jv[p, i, 0, j] = joints[p, first + j, 1] - link_com[p, i, 1]
+                    jv[p, i, 1, j] = link_com[p, i, 0] - joints[p, first + j, 0]
+                else:
+                    jv[p, i, 0, j] = 0.0
+                    jv[p, i, 1, j] = 0.0
 
 
 def link_angular_jacobians(pm: PlanarModel) -> np.ndarray:
@@ -189,12 +200,25 @@ def mass_matrix(pm: PlanarModel, jv: np.ndarray | None = None) -> np.ndarray:
     Jacobians if already computed."""
     jv = link_com_jacobians(pm) if jv is None else jv
     jw = link_angular_jacobians(pm)
-    n, _, _, dof = jv.shape
-    weighted = (jv * np.sqrt(pm.link_mass)[:, None, None]).reshape(n, 8, dof)  # sqrt(m_i) Jv_i, stacked
-    translational = weighted.transpose(0, 2, 1) @ weighted
-    # sum_i I_i Jw_i^T Jw_i: the (N, 4) inertias times the constant (4, n*n) products of Jw rows
-    rotational = (pm.link_inertia @ (jw[:, :, None] * jw[:, None, :]).reshape(4, -1)).reshape(n, dof, dof)
-    return translational + rotational
+    mm = np.empty((len(jv), jv.shape[3], jv.shape[3]))
+    _mass_matrix(np.ascontiguousarray(jv, dtype=float), jw, np.asarray(pm.link_mass, float),
+                 np.ascontiguousarray(pm.link_inertia, dtype=float), mm)
+    return mm
+
+
+@jit
+def _mass_matrix(jv, jw, mass, inertia, mm):
+    """mm[p] = sum_i mass_i Jv_i^T Jv_i + inertia[p, i] Jw_i^T Jw_i (Jw_i: row i of jw), exactly symmetric."""
+    dof = jv.shape[3]
+    for p in range(jv.shape[0]):
+        for a in range(dof):
+            for b in range(a, dof):
+                total = 0.0
+                for i in range(4):
+                    total += mass[i] * (jv[p, i, 0, a] * jv[p, i, 0, b] + jv[p, i, 1, a] * jv[p, i, 1, b])
+                    total += inertia[p, i] * jw[i, a] * jw[i, b]
+                mm[p, a, b] = total
+                mm[p, b, a] = total
 
 
 def whole_body_com(pm: PlanarModel) -> np.ndarray:
@@ -206,7 +230,21 @@ def com_jacobian(pm: PlanarModel, jv: np.ndarray | None = None) -> np.ndarray:
     """(N, 2, n) the whole-body COM Jacobian J of Eq. 14: the mass-weighted link COM Jacobians
     (`jv` if already computed)."""
     jv = link_com_jacobians(pm) if jv is None else jv
-    return (jv * (pm.link_mass / pm.link_mass.sum())[:, None, None]).sum(axis=1)
+    jac = np.empty((len(jv), 2, jv.shape[3]))
+    _com_jacobian(np.ascontiguousarray(jv, dtype=float), pm.link_mass / pm.link_mass.sum(), jac)
+    return jac
+
+
+@jit
+def _com_jacobian(jv, share, jac):
+    """jac[p] = sum_i share_i Jv_i (share: each link's fraction of the body's mass)."""
+    for p in range(jv.shape[0]):
+        for r in range(2):
+            for a in range(jv.shape[3]):
+                total = 0.0
+                for i in range(4):
+                    total += share[i] * jv[p, i, r, a]
+                jac[p, r, a] = total
 
 
 def foot_position(pm: PlanarModel) -> np.ndarray:

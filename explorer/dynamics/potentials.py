@@ -29,18 +29,30 @@ def generalized_forces(moment_arms: np.ndarray, contact: Contact = Contact(),
     ankle is corrected (sagittal.coordinates_and_ankle_rates), replacing -s_a on theta1 and 0 on the
     others."""
     n, m, _ = moment_arms.shape
-    s_ankle, s_knee, s_hip = signs[:3]
     free = contact.free_joints  # contiguous: 0..3, or 1..3 with the welded foot
-    r = np.zeros((n, len(free), m))
-    r[:, 1 - free[0]] = -s_ankle * moment_arms[..., ANKLE]
-    r[:, 2 - free[0]] = -s_knee * moment_arms[..., KNEE]
-    r[:, 3 - free[0]] = -s_hip * moment_arms[..., HIP]
-    if ankle_rates is not None:
-        r[:, 1 - free[0]] = 0.0
-        ankle = moment_arms[..., ANKLE]
-        for j in free:
-            r[:, j - free[0]] += ankle_rates[:, j, None] * ankle
+    r = np.empty((n, len(free), m))
+    rates = np.zeros((0, 4)) if ankle_rates is None else np.ascontiguousarray(ankle_rates, dtype=float)
+    _generalized_forces(np.ascontiguousarray(moment_arms, dtype=float), float(signs[0]), float(signs[1]),
+                        float(signs[2]), int(free[0]), rates, r)
     return r
+
+
+@jit
+def _generalized_forces(arms, s_ankle, s_knee, s_hip, first, ankle_rates, r):
+    """r[p, j - first, k]: -s * the moment arm about the coordinate theta_j drives (1 ankle, 2 knee,
+    3 hip; 0 on theta0), then, with ankle rates (N, 4; else (0, 4)), the ankle's term on every free joint
+    (d(ankle)/d(theta_j) times the ankle moment arm) in place of -s_a on theta1."""
+    corrected = ankle_rates.shape[0] > 0
+    for p in range(arms.shape[0]):
+        for k in range(arms.shape[1]):
+            if first == 0:
+                r[p, 0, k] = 0.0
+            r[p, 1 - first, k] = 0.0 if corrected else -s_ankle * arms[p, k, ANKLE]
+            r[p, 2 - first, k] = -s_knee * arms[p, k, KNEE]
+            r[p, 3 - first, k] = -s_hip * arms[p, k, HIP]
+            if corrected:
+                for j in range(first, 4):
+                    r[p, j - first, k] += ankle_rates[p, j] * arms[p, k, ANKLE]
 
 
 def joint_potentials(mass_matrix: np.ndarray, generalized_forces: np.ndarray) -> np.ndarray:
@@ -62,36 +74,59 @@ def solve_spd(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 @jit
 def _eliminate(a, b, x):
-    """Fill x (N, n, m) with a^-1 b; False where a pivot is not positive (or NaN)."""
+    """Fill x (N, n, m) with a^-1 b; False where a pivot is not positive (or NaN). Each a is factored
+    once (LU, L unit lower, no pivoting), then each column of b is substituted forward and back."""
     n, m = a.shape[1], b.shape[2]
     lu = np.empty((n, n))
+    inverse = np.empty(n)  # 1 / U's diagonal
     for p in range(a.shape[0]):
         lu[:, :] = a[p]
-        xp = x[p]
-        xp[:, :] = b[p]
         for k in range(n):
             pivot = lu[k, k]
             if not pivot > 0.0:
                 return False
-            for j in range(k, n):
-                lu[k, j] /= pivot
-            for j in range(m):
-                xp[k, j] /= pivot
+            inverse[k] = 1.0 / pivot
             for i in range(k + 1, n):
-                f = lu[i, k]
-                for j in range(k, n):
+                f = lu[i, k] * inverse[k]
+                lu[i, k] = f
+                for j in range(k + 1, n):
                     lu[i, j] -= f * lu[k, j]
-                for j in range(m):
-                    xp[i, j] -= f * xp[k, j]
-        for k in range(n - 1, 0, -1):  # back substitution
-            for i in range(k):
+        xp = x[p]
+        for i in range(n):  # L y = b, a row of all columns at a time
+            for j in range(m):
+                xp[i, j] = b[p, i, j]
+            for k in range(i):
                 f = lu[i, k]
                 for j in range(m):
                     xp[i, j] -= f * xp[k, j]
+        for i in range(n - 1, -1, -1):  # U x = y
+            for k in range(i + 1, n):
+                f = lu[i, k]
+                for j in range(m):
+                    xp[i, j] -= f * xp[k, j]
+            f = inverse[i]
+            for j in range(m):
+                xp[i, j] *= f
     return True
 
 
 def task_potentials(com_jacobian: np.ndarray, joint_potentials: np.ndarray) -> np.ndarray:
     """Eq. 16 (static, velocities zero): J M^-1 R, (N, 2, M) COM acceleration per newton
     (m s^-2 N^-1); row 0 progression (x, anterior), row 1 support (y, up)."""
-    return com_jacobian @ joint_potentials
+    out = np.empty((len(joint_potentials), 2, joint_potentials.shape[2]))
+    _batched_product(np.ascontiguousarray(com_jacobian, dtype=float),
+                     np.ascontiguousarray(joint_potentials, dtype=float), out)
+    return out
+
+
+@jit
+def _batched_product(a, b, out):
+    """out[p] = a[p] @ b[p] for small a (N, r, n) and b (N, n, m)."""
+    for p in range(a.shape[0]):
+        for i in range(a.shape[1]):
+            for k in range(b.shape[2]):
+                out[p, i, k] = 0.0
+            for j in range(a.shape[2]):
+                f = a[p, i, j]
+                for k in range(b.shape[2]):
+                    out[p, i, k] += f * b[p, j, k]

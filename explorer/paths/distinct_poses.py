@@ -4,6 +4,8 @@ values than there are postures. The same numbers as the direct computation, gath
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from explorer.jit import jit
@@ -64,19 +66,46 @@ def distinct_rows(q: np.ndarray, cols, codes: dict | None = None) -> tuple[np.nd
     return first, inverse
 
 
-def forward_kinematics_distinct(sk: Skeleton, q: np.ndarray) -> Poses:
-    """`forward_kinematics(sk, q)` (no twists) computed once per distinct value of the coordinates
-    each body depends on, then gathered: over a posture grid, hundreds of poses, not thousands.
-    The same numbers."""
+@dataclass(frozen=True)
+class PosePool:
+    """Body poses kept once per distinct pose: body b's transform (body to ground) at posture n is
+    pool[rows[n, b]]. Over a posture grid the pool holds hundreds of transforms, not N x B."""
+
+    pool: np.ndarray  # (K, 4, 4)
+    rows: np.ndarray  # (N, B) int64
+
+    @staticmethod
+    def of(transforms: np.ndarray) -> PosePool:
+        """Every transform of an (N, B, 4, 4) array its own entry."""
+        n, b = transforms.shape[:2]
+        return PosePool(transforms.reshape(n * b, 4, 4), np.arange(n * b, dtype=np.int64).reshape(n, b))
+
+    def transforms(self) -> np.ndarray:
+        """(N, B, 4, 4) gathered: a new array."""
+        return np.take(self.pool, self.rows, axis=0)
+
+
+def pose_pool(sk: Skeleton, q: np.ndarray, codes: dict | None = None) -> PosePool:
+    """`forward_kinematics(sk, q)`'s transforms computed once per distinct value of the coordinates
+    each body depends on (over a posture grid, hundreds of poses, not thousands), kept as a pool.
+    `codes`: distinct_rows' per-column codes of this q, shared with another call."""
     q = enforce_couplers(sk, np.asarray(q, dtype=float))
-    x = np.empty((q.shape[0], len(sk.bodies), 4, 4))
-    codes: dict = {}
+    rows = np.empty((q.shape[0], len(sk.bodies)), np.int64)
+    pools, size, codes = [], 0, {} if codes is None else codes
     for cols, bodies in _pose_groups(sk):
         first, inverse = distinct_rows(q, cols, codes)
-        xu = forward_kinematics(sk, q[first]).transforms
+        xu = forward_kinematics(sk, q[first]).transforms  # (U, B, 4, 4)
         for b in bodies:
-            x[:, b] = np.take(xu[:, b], inverse, axis=0)
-    return Poses(x, np.zeros((len(q), 0, 3)), np.zeros((len(q), 0, 3)), _moves(sk, ()))
+            pools.append(xu[:, b])
+            rows[:, b] = size + inverse
+            size += len(first)
+    return PosePool(np.concatenate(pools), rows)
+
+
+def forward_kinematics_distinct(sk: Skeleton, q: np.ndarray) -> Poses:
+    """`forward_kinematics(sk, q)` (no twists) from `pose_pool`, gathered: the same numbers."""
+    x = pose_pool(sk, q).transforms()
+    return Poses(x, np.zeros((len(x), 0, 3)), np.zeros((len(x), 0, 3)), _moves(sk, ()))
 
 
 def spanned_coordinates(sk: Skeleton, muscle: Muscle) -> tuple[int, ...]:
@@ -115,34 +144,45 @@ def _muscle_groups(sk: Skeleton, names: tuple[str, ...]) -> tuple[tuple[tuple[in
     return tuple((cols, tuple(members)) for cols, members in groups.items())
 
 
-def lengths_and_moment_arms(sk: Skeleton, ps: PathSet, q: np.ndarray, wrt: tuple[str, ...]):
+def lengths_and_moment_arms(sk: Skeleton, ps: PathSet, q: np.ndarray, wrt: tuple[str, ...],
+                            codes: dict | None = None):
     """(N, M) lengths and (N, M, K) moment arms, computed once per distinct value of the
     coordinates each muscle spans: over a posture grid most muscles cross one or two joints, so
-    this visits hundreds of poses instead of thousands. Same numbers as `muscle_geometry`."""
+    this visits hundreds of poses instead of thousands. Same numbers as `muscle_geometry`.
+    `codes`: distinct_rows' per-column codes of this q, shared with another call (pose_pool)."""
     q = enforce_couplers(sk, q)
-    n, m = q.shape[0], len(ps.muscles)
-    lengths = np.empty((n, m, 1))
-    arms = np.empty((n, m, len(wrt)))
-    codes: dict = {}  # each coordinate column's codes, computed once for every group
-    for cols, members in _muscle_groups(sk, tuple(ps.names)):
-        first, inverse = distinct_rows(q, cols, codes)
+    n, m, k = q.shape[0], len(ps.muscles), len(wrt)
+    codes = {} if codes is None else codes  # each coordinate column's codes, computed once for every group
+    groups = _muscle_groups(sk, tuple(ps.names))
+    blocks, inverses = [], np.empty((len(groups), n), np.int64)
+    group, slot, offset = np.empty(m, np.int64), np.empty(m, np.int64), np.zeros(len(groups), np.int64)
+    for g, (cols, members) in enumerate(groups):
+        first, inverses[g] = distinct_rows(q, cols, codes)
         qu = q[first]
-        sub = path_set(sk, [ps.muscles[i].name for i in members])
-        g = muscle_geometry(sk, sub, forward_kinematics(sk, qu, wrt), qu, wrt)
-        where = np.array(members, np.int64)
-        _gather(np.ascontiguousarray(g.lengths[..., None]), inverse, where, lengths)
-        _gather(np.ascontiguousarray(g.moment_arms), inverse, where, arms)
-    return lengths[..., 0], arms
+        geom = muscle_geometry(sk, path_set(sk, [ps.muscles[i].name for i in members]),
+                               forward_kinematics(sk, qu, wrt), qu, wrt)
+        blocks.append(np.concatenate([geom.lengths[..., None], geom.moment_arms], axis=2).reshape(-1))  # (U, J, 1 + K)
+        group[list(members)], slot[list(members)] = g, np.arange(len(members))
+        if g + 1 < len(groups):
+            offset[g + 1] = offset[g] + blocks[-1].size
+    sizes = np.array([len(members) for _, members in groups], np.int64)
+    lengths, arms = np.empty((n, m)), np.empty((n, m, k))
+    _gather(np.concatenate(blocks), offset, sizes, inverses, group, slot, lengths, arms)
+    return lengths, arms
 
 
 @jit
-def _gather(values, inverse, columns, out):
-    """out[n, columns[j]] = values[inverse[n], j] for values (U, J, K), out (N, M, K)."""
-    for n in range(inverse.shape[0]):
-        u = inverse[n]
-        for j in range(columns.shape[0]):
-            for k in range(values.shape[2]):
-                out[n, columns[j], k] = values[u, j, k]
+def _gather(values, offset, size, inverse, group, slot, lengths, arms):
+    """Muscle i of group g = group[i] (its slot[i]-th of size[g]) at posture n: its length and moment arms are
+    the K + 1 values from values[offset[g] + (inverse[g, n] * size[g] + slot[i]) * (K + 1)]."""
+    width = arms.shape[2] + 1
+    for n in range(lengths.shape[0]):
+        for i in range(lengths.shape[1]):
+            g = group[i]
+            base = offset[g] + (inverse[g, n] * size[g] + slot[i]) * width
+            lengths[n, i] = values[base]
+            for j in range(width - 1):
+                arms[n, i, j] = values[base + 1 + j]
 
 
 def spanned_groups(sk: Skeleton, ps: PathSet, q: np.ndarray):
