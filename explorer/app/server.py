@@ -12,7 +12,7 @@ from pathlib import Path
 import viser
 
 import explorer
-from explorer.app import memory, validation, viser_door
+from explorer.app import memory, uploads, validation, viser_door
 from explorer.app.cache import Caches
 from explorer.app.tab import Tab
 from explorer.app.view_geometry import INITIAL_CAMERA
@@ -87,6 +87,7 @@ class App:
         self.server.on_client_disconnect(self._disconnect)
         if prewarm:
             threading.Thread(target=self.cache.grid, args=(explorer.Options(),), daemon=True).start()
+            threading.Thread(target=uploads.start_readers, daemon=True).start()  # the first upload waits for none
 
     @property
     def cache(self):

@@ -216,15 +216,15 @@ class TabState(TeachingMixin, SessionMixin):
         self._listeners.clear()
 
     # ------------------------------------------------------------ evaluations (the tab's only calls)
-    def evaluate_many(self, postures, paths=False):
-        """The current model and options at many postures ((N, 4) or (N, 5) deg), e.g. for camera framing."""
-        return explorer.evaluate(self.model, postures, options=self.options, paths=paths)
+    def evaluate_many(self, postures, paths=False, cache=None):
+        """The current model (`cache`'s: one read of a model another thread may switch) and options at many postures."""
+        return explorer.evaluate((cache or self.cache).model, postures, options=self.options, paths=paths)
 
     def trial_result(self):
         """The loaded trial evaluated at every frame (no paths), cached per trial, model and options."""
-        t, key = self.trial, (id(self.trial), id(self.cache), self.options)
-        if t is not None and self._trial_res[0] != key:  # one trial object per file: evaluated once for all tabs
-            self._trial_res = (key, self.cache.shared(("trial",) + key, lambda: self.evaluate_many(t.postures), t))
+        t, c, o = self.trial, self.cache, self.options
+        if t is not None and self._trial_res[0] != (key := (id(t), id(c), o)):  # one per file: evaluated once for all tabs
+            self._trial_res = (key, c.shared(("trial",) + key, lambda: explorer.evaluate(c.model, t.postures, options=o), t))
         return None if t is None else self._trial_res[1]
 
     def _evaluate(self, cache, options, theta0, posture):

@@ -102,17 +102,17 @@ class Tab:
     def frame(self):
         """Camera over the seated and standing postures and the trial's frames (walking trials lean far);
         on connect, trial load and model change only, never on a slider move."""
-        s, t = self.state, self.state.trial
+        s, t, cache = self.state, self.state.trial, self.state.cache  # one read of the model another thread may switch
 
         def box():
             pts = np.asarray(FRAME_POSTURES, float)
             if t is not None and len(t.postures):
                 p = np.asarray(t.postures, float)
                 pts = np.concatenate([pts, p[np.linspace(0, len(p) - 1, min(len(p), 60)).round().astype(int)]])
-            return body_box(s.evaluate_many(pts), s.cache.meshes)
+            return body_box(s.evaluate_many(pts, cache=cache), cache.meshes)
 
         # the same model, options and trial frame the same box in every tab: computed once for all
-        lo, hi = s.cache.shared(("frame box", id(t), s.options), box, owner=t)
+        lo, hi = cache.shared(("frame box", id(t), s.options), box, owner=t)
         self.scene.frame(lo, hi)
 
     def _on_model(self, _model):

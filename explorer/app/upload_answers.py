@@ -5,7 +5,8 @@ reason, or busy.
 A tab's uploads are read one at a time, in arrival order, on two upload workers shared by every tab
 (never on viser's callback threads, which every tab's slider messages need): a classroom of hostile
 files delays only other uploads, and one tab never changes its model from two threads at once. While
-BUSY_AFTER of a tab's uploads are waiting or being read, a further one is answered at once:
+BUSY_AFTER of a tab's uploads are waiting or being read, or while those would keep a further one waiting for
+its answer more than ANSWER_WITHIN_S (as long as uploads take lately), it is answered at once:
 "busy: N uploads of this tab are still being read, try again".
 
 viser sets an upload button's value and then hands its callback an event that only points at the
@@ -18,6 +19,7 @@ from __future__ import annotations
 
 import logging
 import threading
+import time
 import weakref
 from collections import deque
 from concurrent.futures import ThreadPoolExecutor
@@ -27,9 +29,24 @@ from explorer.app import viser_door
 
 log = logging.getLogger("explorer.app")
 BUSY_AFTER = 4  # uploads of one tab waiting or being read; more are answered "busy" at once
+ANSWER_WITHIN_S = 2.0  # an upload that would wait longer than this for its answer is answered "busy" at once
 _workers = ThreadPoolExecutor(max_workers=2, thread_name_prefix="upload")  # app/uploads reads 2 at once
 _tabs: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()  # tab state -> its Uploads
 _tabs_lock = threading.Lock()
+
+
+class _ReadTime:
+    """How long an upload takes to read and take in, lately (an exponential mean over every tab's, in s)."""
+
+    def __init__(self, start: float = 0.5):
+        self.seconds, self._lock = start, threading.Lock()
+
+    def add(self, seconds: float) -> None:
+        with self._lock:
+            self.seconds = 0.7 * self.seconds + 0.3 * seconds
+
+
+READ_TIME = _ReadTime()
 
 
 def answer_uploads(button, state, client, kind: str, read, loaded: str | None = None, refused: str | None = None):
@@ -63,6 +80,7 @@ class Uploads:
         self._queue: deque = deque()
         self._running = False  # a worker has (or is about to have) this tab's next upload
         self._reading = 0  # 1 while one of them is being read
+        self._started = 0.0  # when it began (monotonic)
 
     def button(self, button, kind: str, read, loaded: str | None = None, refused: str | None = None):
         """Answer every file uploaded through `button`: `read(file)` takes it into the tab and returns the
@@ -77,14 +95,21 @@ class Uploads:
         with self._lock:
             return len(self._queue) + self._reading
 
+    def expected_wait(self) -> float:
+        """Seconds until this tab's waiting and current uploads are read, as uploads take lately (under the lock)."""
+        typical = READ_TIME.seconds
+        current = max(0.0, typical - (time.monotonic() - self._started)) if self._reading else 0.0
+        return current + len(self._queue) * typical
+
     def arrived(self, f, read, titles):
         name = file_name(f)
         with self._lock:
             n = len(self._queue) + self._reading
-            if n < BUSY_AFTER:
+            busy = n >= BUSY_AFTER or (n > 0 and self.expected_wait() + READ_TIME.seconds > ANSWER_WITHIN_S)
+            if not busy:
                 self._queue.append((f, name, read, titles))
                 start, self._running = not self._running, True
-        if n >= BUSY_AFTER:
+        if busy:
             log.info("upload %s: busy (%d of this tab's uploads being read)", name, n)
             return self._answer(titles[1], f"{name}: busy: {n} uploads of this tab are still being read, "
                                            "try again", "yellow")
@@ -95,9 +120,10 @@ class Uploads:
         """Read the oldest waiting upload; then queue the next one behind the other tabs' (no tab holds a worker)."""
         with self._lock:
             f, name, read, titles = self._queue.popleft()
-            self._reading = 1
+            self._reading, self._started = 1, time.monotonic()
         try:
             self._read(f, name, read, titles)
+            READ_TIME.add(time.monotonic() - self._started)
         finally:
             with self._lock:
                 self._reading = 0

@@ -49,8 +49,7 @@ class Upload:
 
 
 def safe_name(name: str, suffixes=(".osim",)) -> str:
-    """The file's own name (folders dropped, odd characters replaced); InputError unless it ends in one of
-    `suffixes`."""
+    """The file's own name (folders dropped, odd characters replaced); InputError unless it ends in `suffixes`."""
     base = PurePosixPath(str(name).replace("\\", "/")).name
     base = re.sub(r"[^\w.\-+ ()]", "_", base).strip(" .") or "upload"
     if not base.lower().endswith(tuple(s.lower() for s in suffixes)):
@@ -106,6 +105,14 @@ def _context():
                 forkserver.ensure_running()  # started now, with this package first on its path
             _ctx = ctx
         return _ctx
+
+
+def start_readers() -> None:
+    """The readers' forkserver started now (it imports and warms up for seconds): the first upload waits for none."""
+    try:
+        _context()
+    except Exception:  # noqa: BLE001, S110 - the first upload tries again and answers with the reason
+        pass
 
 
 @contextlib.contextmanager

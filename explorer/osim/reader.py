@@ -107,6 +107,7 @@ class _Reader(MuscleReading):
 
     def read(self) -> Model:
         data = read_capped(self.path, ModelError, sizes.MAX_OSIM_BYTES, missing="no such model file")
+        sizes.refuse_oversized_text(data, self.fail)
         try:
             # OpenSim writes some nested property names with C++ scope (HuntCrossleyForce::ContactParametersSet),
             # which its own parser takes and a namespace-aware XML parser does not: spelt A__B here, read as before.

@@ -17,6 +17,24 @@ _COUNTED = (("bodies", ("BodySet/objects/Body",), MAX_BODIES),
                              "ActuatorSet/objects/*/GeometryPath/PathPointSet/objects/*"), MAX_PATH_POINTS))
 
 
+MAX_ELEMENTS = 300_000  # XML elements in all; the bundled models have under 19,000
+# Upper bounds read off the raw text before it is parsed (parsing 10^5 muscles alone takes a second): each
+# counts a tag's openings, so a commented-out element counts too; only an absurd file comes near them.
+_SCANNED = (("bodies", (b"<Body ", b"<Body>"), MAX_BODIES),
+            ("forces with a path (<GeometryPath>)", (b"<GeometryPath",), MAX_FORCES),
+            ("path points", (b"<PathPoint", b"<ConditionalPathPoint", b"<MovingPathPoint"), MAX_PATH_POINTS),
+            ("XML elements", (b"<",), MAX_ELEMENTS))
+
+
+def refuse_oversized_text(data: bytes, fail) -> None:
+    """`fail(what)` for a file whose text alone shows more elements, bodies, forces or path points than any
+    musculoskeletal model has: counted on the bytes (milliseconds for the largest file read), before parsing."""
+    for what, tags, most in _SCANNED:
+        n = sum(data.count(t) for t in tags)
+        if n > most:
+            raise fail(f"{n} {what}, more than the {most} read")
+
+
 def refuse_oversized(model_el, fail) -> None:
     """`fail(what)` (the reader's one-line error) for more bodies, joints, forces or path points than any
     musculoskeletal model has; counted on the parsed elements, before a single one is read."""

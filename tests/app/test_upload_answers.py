@@ -7,6 +7,8 @@ from __future__ import annotations
 import asyncio
 import logging
 import re
+import threading
+import time
 
 import pytest
 
@@ -137,7 +139,8 @@ def scene_of(tab) -> dict:
             "muscle_segments": len(tab.scene.muscles.points), "model_segments": len(sagittal_muscles(res)[0])}
 
 
-def test_busy_answer_names_the_file_and_the_queue():
+def test_busy_answer_names_the_file_and_the_queue(monkeypatch):
+    monkeypatch.setattr(upload_answers.READ_TIME, "seconds", 0.1)  # reads this quick: only the count makes busy
     notes = []
 
     class Client:
@@ -162,3 +165,38 @@ def test_busy_answer_names_the_file_and_the_queue():
             break
         threading.Event().wait(0.02)
     assert [n[1] for n in notes[2:]] == [f"f{i}.osim: fine" for i in range(4)]  # in arrival order, one at a time
+
+
+def test_an_upload_that_would_wait_over_two_seconds_is_answered_busy_at_once(monkeypatch):
+    """As uploads take 1.5 s lately, a second one behind one being read would be answered after about 3 s:
+    it is answered "busy" as it arrives; once the queue is empty, the next is read again."""
+    monkeypatch.setattr(upload_answers.READ_TIME, "seconds", 1.5)
+    notes, gate = [], threading.Event()
+
+    class Client:
+        def add_notification(self, title, body, **k):
+            notes.append((title, body, k.get("color"), time.monotonic()))
+
+    class File:
+        def __init__(self, name):
+            self.name, self.content = name, b""
+
+    u = upload_answers.Uploads(Client())
+    t0 = time.monotonic()
+    u.arrived(File("slow.osim"), lambda f: gate.wait(10) and "read", ("M loaded", "M not loaded"))
+    u.arrived(File("behind.osim"), lambda f: "never read", ("M loaded", "M not loaded"))
+    assert [n[:3] for n in notes] == [("M not loaded", "behind.osim: busy: 1 uploads of this tab are still being "
+                                                       "read, try again", "yellow")]
+    assert notes[0][3] - t0 < 0.5
+    gate.set()
+    for _ in range(200):
+        if len(notes) == 2 and u.pending() == 0:
+            break
+        time.sleep(0.02)
+    assert notes[1][1] == "slow.osim: read" and u.pending() == 0
+    u.arrived(File("next.osim"), lambda f: "read too", ("M loaded", "M not loaded"))  # nothing ahead: read
+    for _ in range(200):
+        if len(notes) == 3:
+            break
+        time.sleep(0.02)
+    assert notes[2][1] == "next.osim: read too"

@@ -143,12 +143,12 @@ class ModelPanel:
     def _show_info(self, model):
         from explorer.app.view_geometry import meshes_for
 
-        s = self.state
-        if model is not s.model:
+        s, cache = self.state, self.state.cache  # one read: another thread may switch the model meanwhile
+        if model is not cache.model:
             return  # changed again meanwhile: that change shows its own
         # the bodies drawn for this model (the tab's view may still be the previous model's)
-        bodies = s.evaluate_many([[s.theta0, *s.posture]]).bodies
-        meshes = meshes_for(s.cache, bodies)
+        bodies = s.evaluate_many([[s.theta0, *s.posture]], cache=cache).bodies
+        meshes = meshes_for(cache, bodies)
         named, name = self._named
         self.info.content = model_info(model, [b for b, m in meshes.items() if m is None],
                                        name if named is model else None)

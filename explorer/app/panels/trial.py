@@ -14,7 +14,7 @@ import numpy as np
 
 from explorer.app import gui_images, sessions, uploads
 from explorer.app.generic_overlay import GENERIC, GenericOverlay
-from explorer.app.jobs import Quiet, one_at_a_time
+from explorer.app.jobs import Latest, Quiet, one_at_a_time
 from explorer.app.upload_answers import answer_uploads
 from explorer.figures.trial_figures import CURVE_CHOICES, curve_members, frame_phase, potentials_over_time, repetitions_note, spread_image
 from explorer.trials import figure4 as fig4
@@ -95,8 +95,12 @@ class TrialPanel:
             self.real.on_click(lambda _: report.guard("Trial", self.load, trials.DEFAULT_TRIAL, None, True))
             self.synthetic = gui.add_button("Bundled synthetic trial")
             self.synthetic.on_click(lambda _: report.guard("Trial", self.load, trials.SYNTHETIC_TRIAL, None, True))
+        # The figures are drawn off the thread that changed the tab (an upload is answered, a model switched,
+        # before they are), one drawing at a time (self._drawing), the newest request only.
+        self._drawing = threading.RLock()
+        self._redraw = Latest(self._render, 0.0, report, "Figure 4", alive=lambda: not state.closed)
         for ev in ("model", "options", "selected", "display"):
-            state.subscribe(ev, lambda *_: report.guard("Figure 4", self._render))
+            state.subscribe(ev, lambda *_: self._redraw.request())
         state.subscribe("frame", lambda f: self._show_marker(echo=True))
         state.subscribe("session", lambda ses: report.guard("Session", self._take_session, ses))
         if state.session is not None and trial_path is None:
@@ -118,7 +122,7 @@ class TrialPanel:
             self.frame_slider.value = 0
         if show:  # the tab takes frame 0 before the (slow) figures: a frame picked meanwhile is not undone
             self.state.show_frame(0)
-        self._render()  # ends with the marker at the tab's current frame
+        self._redraw.request()  # ends with the marker at the tab's current frame
 
     def _take_session(self, s, show=True):
         """An OpenCap session's trials listed (the state already holds its model); the first shown."""
@@ -151,6 +155,10 @@ class TrialPanel:
         return f"{int(self.state.trial.marked.sum())} frames with the right foot on the ground"
 
     def _render(self):
+        with self._drawing:
+            self._draw()
+
+    def _draw(self):
         s = self.state
         t, res = s.trial, s.trial_result()
         if t is None:
@@ -181,6 +189,10 @@ class TrialPanel:
 
     def _render_spread(self):
         """Figure 4 as mean +- SD over the repetitions, with the overlay recording's when there is one."""
+        with self._drawing:
+            self._draw_spread()
+
+    def _draw_spread(self):
         s = self.state
         t, res, reps = s.trial, s.trial_result(), self.reps
         if t is None or reps is None:
@@ -215,9 +227,10 @@ class TrialPanel:
             return None
         if self.other is GENERIC:
             return self._generic.result(self.state)
-        key = (id(self.other), id(self.state.model), self.state.options)
+        cache = self.state.cache  # one read of the model another thread may switch
+        key = (id(self.other), id(cache.model), self.state.options)
         if self._other_res[0] != key:
-            self._other_res = (key, self.state.evaluate_many(self.other.postures))
+            self._other_res = (key, self.state.evaluate_many(self.other.postures, cache=cache))
         return self._other_res[1]
 
     def _set_overlay(self, t):
