@@ -154,15 +154,42 @@ def planar_model(sk: Skeleton, poses: Poses | PosePool, landmarks: FootLandmarks
     points, com, inertia = np.empty((n, len(local), 2)), np.empty((n, 4, 2)), np.empty((n, 4))
     _lumped_links(np.ascontiguousarray(pool.pool), pool.rows, mp.point_body, local, mp.body_inertia, mp.body_mass, mp.link_of_body,
                   mp.fraction, mp.factor, points, com, inertia)
-    ankle, knee, hip, heel, toe = (points[:, nb + i] for i in range(5))
-    ct = toe - heel
-    t = ((ankle - heel) * ct).sum(-1) / (ct * ct).sum(-1)
-    b_point = heel + t[:, None] * ct  # foot of the perpendicular from A to CT
-    origin = {"B": b_point, "C": heel, "T": toe}[contact.pivot]
-    shift = -origin
-    joints = np.stack([origin, ankle, knee, hip], axis=1) + shift[:, None]
-    return PlanarModel(joints, com + shift[:, None], mp.link_mass, inertia, heel + shift, toe + shift,
-                       b_point + shift, shift, contact)
+    joints, heel, toe, b_point, shift = (np.empty((n, 4, 2)), np.empty((n, 2)), np.empty((n, 2)), np.empty((n, 2)),
+                                         np.empty((n, 2)))
+    _on_the_pivot(points, nb, "BCT".index(contact.pivot), com, joints, heel, toe, b_point, shift)
+    return PlanarModel(joints, com, mp.link_mass, inertia, heel, toe, b_point, shift, contact)
+
+
+@jit
+def _on_the_pivot(points, nb, pivot, com, joints, heel, toe, b_point, shift):
+    """From the placed points (N, P, 2; after the nb body COMs: the ankle, knee, hip, heel C and toe T): B, the
+    foot of the perpendicular from A to CT; the pivot (0 B, 1 C, 2 T) moved to the origin (`shift`, (N, 2)
+    added to OpenSim's ground positions); joints (N, 4, 2) pivot, A, K, H; heel, toe, B and the link COMs
+    (`com`, shifted in place) in that frame."""
+    for n in range(points.shape[0]):
+        ax, ay = points[n, nb, 0], points[n, nb, 1]
+        cx, cy = points[n, nb + 3, 0], points[n, nb + 3, 1]
+        tx, ty = points[n, nb + 4, 0], points[n, nb + 4, 1]
+        dx, dy = tx - cx, ty - cy
+        f = ((ax - cx) * dx + (ay - cy) * dy) / (dx * dx + dy * dy)
+        bx, by = cx + f * dx, cy + f * dy
+        if pivot == 0:
+            ox, oy = bx, by
+        elif pivot == 1:
+            ox, oy = cx, cy
+        else:
+            ox, oy = tx, ty
+        shift[n, 0], shift[n, 1] = -ox, -oy
+        joints[n, 0, 0], joints[n, 0, 1] = ox - ox, oy - oy
+        for j in range(1, 4):  # A, K, H
+            joints[n, j, 0] = points[n, nb + j - 1, 0] - ox
+            joints[n, j, 1] = points[n, nb + j - 1, 1] - oy
+        for i in range(4):
+            com[n, i, 0] -= ox
+            com[n, i, 1] -= oy
+        heel[n, 0], heel[n, 1] = cx - ox, cy - oy
+        toe[n, 0], toe[n, 1] = tx - ox, ty - oy
+        b_point[n, 0], b_point[n, 1] = bx - ox, by - oy
 
 
 def link_com_jacobians(pm: PlanarModel) -> np.ndarray:
