@@ -46,7 +46,7 @@ def foot_landmarks(model: Model) -> FootLandmarks:
     def box(body):
         meshes = body_meshes(model, body)
         if not meshes:
-            raise ModelError(f"{model.name}: body {body!r} has no mesh to place the foot landmarks on")
+            raise ModelError(f"{model.label}: body {body!r} has no mesh to place the foot landmarks on")
         v = np.concatenate([m.vertices for m in meshes])
         return v.min(axis=0), v.max(axis=0)
 

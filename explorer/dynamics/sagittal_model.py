@@ -81,11 +81,11 @@ def sagittal_model(model: Model) -> SagittalModel:
     joint whose axis (the angular velocity it gives the child, in ground at the default pose) is
     closest to z, and its sign is that velocity's z component's."""
     if TORSO not in model.bodies:  # a leg-only model: refused, not guessed (README, Models)
-        raise ModelError(f"{model.name}: no body {TORSO!r}: the 4-link model's HAT is the pelvis and a trunk above it, "
+        raise ModelError(f"{model.label}: no body {TORSO!r}: the 4-link model's HAT is the pelvis and a trunk above it, "
                          f"and its lumbar angle a joint between them; a model without a torso is not read")
     missing = [b for b in _JOINT_CHILD + (HEEL_BODY, TOE_BODY) if b not in model.bodies]
     if missing:
-        raise ModelError(f"{model.name}: no body {missing[0]!r} (the 4-link model needs "
+        raise ModelError(f"{model.label}: no body {missing[0]!r} (the 4-link model needs "
                          f"{', '.join(_JOINT_CHILD + (HEEL_BODY, TOE_BODY))})")
     children: dict[str, list[str]] = {}
     for j in model.joints:
@@ -100,18 +100,18 @@ def sagittal_model(model: Model) -> SagittalModel:
     if HEEL_BODY not in foot or TOE_BODY not in foot:  # e.g. Moco's squatToStand, standing on a welded calcn_r
         root = next((f" (it is rooted at {j.child!r}: a chain standing on its foot is not read)" for j in model.joints
                      if j.parent == "ground" and j.child in (HEEL_BODY, TOE_BODY, FOOT_ROOT)), "")
-        raise ModelError(f"{model.name}: {HEEL_BODY!r} and {TOE_BODY!r} must hang below {FOOT_ROOT!r}{root}")
+        raise ModelError(f"{model.label}: {HEEL_BODY!r} and {TOE_BODY!r} must hang below {FOOT_ROOT!r}{root}")
     hat = (PELVIS,) + bodies(TORSO)
     links = (foot, bodies(SHANK_ROOT, FOOT_ROOT), bodies(THIGH_ROOT, SHANK_ROOT), hat)
     by_child = {j.child: j for j in model.joints}
     for child, parent in zip(_JOINT_CHILD, (SHANK_ROOT, THIGH_ROOT, PELVIS, PELVIS, "ground")):
         if by_child[child].parent != parent:
-            raise ModelError(f"{model.name}: joint {by_child[child].name!r} joins {by_child[child].parent!r} to "
+            raise ModelError(f"{model.label}: joint {by_child[child].name!r} joins {by_child[child].parent!r} to "
                              f"{child!r}; the 4-link model needs {parent!r} as its parent")
     joints = [by_child[c] for c in _JOINT_CHILD]
     for j, column in zip(joints, OPENSIM_COLUMNS):
         if j.held:
-            raise ModelError(f"{model.name}: {j.held} {j.name!r} gives the {column} angle, but its kinematics are read "
+            raise ModelError(f"{model.label}: {j.held} {j.name!r} gives the {column} angle, but its kinematics are read "
                              f"only at its default coordinates (its translation follows all three angles)")
     candidates = tuple(c for j in joints for c in j.coordinates if model.coordinates[c].rotational)
     sk = kinematics.skeleton(model, tuple(b for link in links for b in link))
@@ -120,13 +120,13 @@ def sagittal_model(model: Model) -> SagittalModel:
     for column, j in zip(OPENSIM_COLUMNS, joints):
         own = [candidates.index(c) for c in j.coordinates if c in candidates]
         if not own:
-            raise ModelError(f"{model.name}: joint {j.name!r} has no rotational coordinate for the {column} angle")
+            raise ModelError(f"{model.label}: joint {j.name!r} has no rotational coordinate for the {column} angle")
         norm = np.linalg.norm(w[own], axis=1)
         cos = np.abs(w[own, 2]) / np.where(norm > 0, norm, np.inf)
         k = own[int(np.argmax(cos))]
         tilt = float(np.degrees(np.arccos(min(1.0, cos.max()))))
         if tilt > MAX_AXIS_TILT_DEG:
-            raise ModelError(f"{model.name}: joint {j.name!r} has no coordinate turning about the sagittal z axis "
+            raise ModelError(f"{model.label}: joint {j.name!r} has no coordinate turning about the sagittal z axis "
                              f"(closest {candidates[k]!r}, {tilt:.0f} deg out of it)")
         names.append(candidates[k])
         signs.append(float(np.sign(w[k, 2])))

@@ -171,6 +171,12 @@ class Model:
     # needs the file again (the 3D check hands it to OpenSim) writes them out for the moment it reads them
     osim_bytes: bytes | None = field(default=None, repr=False)
 
+    @property
+    def label(self) -> str:
+        """The model's name and the file it was read from, for a refusal: "name (file.osim)"."""
+        file = str(self.source).replace("\\", "/").rsplit("/", 1)[-1]
+        return f"{self.name} ({file})" if file and file != self.name else self.name
+
     def muscle(self, name: str) -> Muscle:
         for m in self.muscles:
             if m.name == name:

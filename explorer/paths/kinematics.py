@@ -62,13 +62,13 @@ class Skeleton:
         try:
             return self.bodies.index(body)
         except ValueError:
-            raise ModelError(f"{self.model.name}: body {body!r} is not in the model") from None
+            raise ModelError(f"{self.model.label}: body {body!r} is not in the model") from None
 
     def coordinate_index(self, name: str) -> int:
         try:
             return self.coordinate_names.index(name)
         except ValueError:
-            raise ModelError(f"{self.model.name}: no coordinate {name!r}") from None
+            raise ModelError(f"{self.model.label}: no coordinate {name!r}") from None
 
     def moved_by(self, coordinate: str) -> np.ndarray:
         """(B,) bool: the bodies a coordinate moves (its joint's child and that child's descendants)."""
@@ -88,7 +88,7 @@ def _skeleton(model: Model, bodies: tuple[str, ...] | None) -> Skeleton:
         needed = set()
         for b in bodies:
             if b not in by_child:
-                raise ModelError(f"{model.name}: body {b!r} is not in the model")
+                raise ModelError(f"{model.label}: body {b!r} is not in the model")
             while b != "ground" and b not in needed:  # a body needs every joint up to ground
                 needed.add(b)
                 b = by_child[b].parent

@@ -258,5 +258,5 @@ def test_a_model_standing_on_its_foot_is_refused_saying_so(tmp_path):
                                                             "<socket_parent>/ground</socket_parent>")))
     with pytest.raises(ModelError) as e:
         sagittal.sagittal_model(explorer.read_osim(path))
-    assert str(e.value) == ("3DGaitModel2354: 'calcn_r' and 'toes_r' must hang below 'talus_r' "
+    assert str(e.value) == ("3DGaitModel2354 (standing.osim): 'calcn_r' and 'toes_r' must hang below 'talus_r' "
                             "(it is rooted at 'calcn_r': a chain standing on its foot is not read)")

@@ -93,7 +93,7 @@ def wrap_plan(sk, muscles, start, wrapped) -> WrapPlan | None:
             lo = pw.range[0] - 1 if pw.range[0] >= 1 else 0
             hi = pw.range[1] - 1 if pw.range[1] >= 1 else n - 1
             if not 0 <= lo <= hi < n:
-                raise ModelError(f"{sk.model.name}: muscle {m.name!r} wraps {pw.wrap_object!r} over points {pw.range}, "
+                raise ModelError(f"{sk.model.label}: muscle {m.name!r} wraps {pw.wrap_object!r} over points {pw.range}, "
                                  f"outside its {n} points")
             entry[row, w] = len(tables["body"])
             w += 1
