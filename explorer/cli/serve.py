@@ -53,13 +53,13 @@ def _host(text: str) -> str:
 def _session(a):
     """--session: the OpenCap session read (trials/session.py) and its model evaluated once; 2 (after one line
     on stderr) if it cannot be, or if --model/--trial came with it."""
-    import explorer
-    from explorer.trials.session import read_session
-
     if a.model or a.trial:
         print("error: --session: the session gives the model and the trials (no --model or --trial with it)",
               file=sys.stderr)
         return 2
+    import explorer
+    from explorer.trials.session import read_session
+
     try:
         session = read_session(a.session)
         explorer.evaluate(session.model, [[0.0, 90.0, -90.0, 0.0]])  # fail now, not in the browser
@@ -105,7 +105,6 @@ def main(argv=None, prog: str = "explorer serve") -> int:
         logging.getLogger(noisy).setLevel(logging.WARNING)
 
     import explorer
-    from explorer.app.server import App, BadHost, PortInUse
 
     session = _session(a) if a.session else None
     if session == 2:
@@ -139,6 +138,8 @@ def main(argv=None, prog: str = "explorer serve") -> int:
     if code is not None and not (4 <= len(code) <= 32 and code.isascii() and code.isalnum()):
         print(f"error: --presenter-code {code!r}: use 4-32 letters or digits", file=sys.stderr)
         return 2
+    from explorer.app.server import App, BadHost, PortInUse  # (viser and the figures: imported once the input is good)
+
     try:
         app = App(model, host=a.host, port=a.port, exports_dir=a.exports, trial=a.trial, grf=a.grf, lesson=lesson,
                   presenter=a.presenter, code=code.upper() if code else None, session=session)
