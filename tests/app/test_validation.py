@@ -3,15 +3,12 @@
 from __future__ import annotations
 
 import asyncio
-import subprocess
-import sys
 from types import SimpleNamespace
 
 import pytest
 
 from explorer.app.validation import problem
-from tests.support import ROOT, free_port
-from tests.support.viser_ws import run_isolated
+from tests.support.viser_ws import run_isolated, running_app
 
 NAN, INF = float("nan"), float("inf")
 
@@ -41,21 +38,9 @@ def test_problem_choices_flags_texts_tuples():
 
 @pytest.fixture(scope="module")
 def server(tmp_path_factory):
-    tmp = tmp_path_factory.mktemp("validation")
-    port = free_port()
-    p = subprocess.Popen([sys.executable, str(ROOT / "launch.py"), "--port", str(port), "--exports", str(tmp / "ex"),
-                          "--log-level", "WARNING"], cwd=tmp, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                         text=True)
-    lines = []
-    for line in p.stdout:
-        lines.append(line)
-        if "serving at" in line:
-            break
-    else:
-        raise RuntimeError("".join(lines))
-    yield f"ws://127.0.0.1:{port}"
-    p.terminate()
-    p.wait(10)
+    """The default App in this process (tests/app/test_server.py starts launch.py's); each test opens a tab of its own."""
+    with running_app(tmp_path_factory.mktemp("validation") / "ex") as app:
+        yield f"ws://127.0.0.1:{app.server.get_port()}"
 
 
 def test_bad_slider_values_are_refused_and_the_posture_stays(server):
