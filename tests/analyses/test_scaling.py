@@ -1,7 +1,5 @@
 """Scaling one thing at a time: the models between a generic model and a subject's, and docs/scaling.md kept current."""
 
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -11,7 +9,7 @@ from explorer.analyses.scaling import body_factors, one_at_a_time, with_parts
 from explorer.analyses.subject import compare_to_generic
 from explorer.errors import InputError
 from explorer.osim.loading import ASSETS
-from tests.support import ROOT, random_postures
+from tests.support import ROOT, random_postures, run_script
 
 
 @pytest.fixture(scope="module")
@@ -58,6 +56,5 @@ def test_body_factors(pair):
 
 def test_scaling_doc_is_current(tmp_path):
     out = tmp_path / "scaling.md"
-    subprocess.run([sys.executable, str(ROOT / "scripts" / "scaling_report.py"), "--out", str(out)],
-                   check=True, cwd=ROOT, capture_output=True, timeout=600)
+    run_script("scaling_report.py", "--out", out)
     assert out.read_text() == (ROOT / "docs" / "scaling.md").read_text()

@@ -9,7 +9,7 @@ import pytest
 
 import explorer
 from explorer.dynamics import grid, posture
-from tests.support import ROOT, run_cli
+from tests.support import ROOT, run_cli, run_script
 
 
 @pytest.fixture(scope="module")
@@ -111,8 +111,7 @@ def test_gluteus_maximus_outdoes_rectus_femoris(grid_result):
 
 def test_replication_report_is_current(tmp_path):
     out = tmp_path / "replication.md"
-    subprocess.run([sys.executable, str(ROOT / "scripts" / "replication_report.py"), "--out", str(out)],
-                   check=True, cwd=ROOT, capture_output=True)
+    run_script("replication_report.py", "--out", out)
     assert out.read_text() == (ROOT / "docs" / "replication.md").read_text()
 
 

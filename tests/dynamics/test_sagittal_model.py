@@ -159,31 +159,23 @@ def test_a_file_missing_a_sagittal_coordinate_names_it(tmp_path, lai):
 
 
 def test_cli_trial_reads_with_the_chosen_model(tmp_path):
-    import subprocess
-    import sys
-
-    from tests.support import ROOT
+    from tests.support import ROOT, run_cli
 
     out = tmp_path / "t.csv"
-    ok = subprocess.run([sys.executable, "-m", "explorer", "trial", str(TRIALS / "opencap_sts_mocap_LaiUhlrich2022.mot"),
-                         "--model", "LaiUhlrich2022", "--out", str(out)], capture_output=True, text=True, cwd=ROOT)
+    ok = run_cli("trial", TRIALS / "opencap_sts_mocap_LaiUhlrich2022.mot", "--model", "LaiUhlrich2022", "--out", out, cwd=ROOT)
     assert ok.returncode == 0, ok.stderr
-    bad = subprocess.run([sys.executable, "-m", "explorer", "trial", str(TRIALS / "opencap_sts_mocap.mot"),
-                          "--model", "LaiUhlrich2022", "--out", str(out)], capture_output=True, text=True, cwd=ROOT)
+    bad = run_cli("trial", TRIALS / "opencap_sts_mocap.mot", "--model", "LaiUhlrich2022", "--out", out, cwd=ROOT)
     assert bad.returncode == 2 and "does not match model" in bad.stderr and "Traceback" not in bad.stderr
 
 
 def test_cli_evaluate_laiuhlrich_json():
     """The issue's command: knee flexion comes out positive, as the model defines it."""
     import json
-    import subprocess
-    import sys
 
-    from tests.support import ROOT
+    from tests.support import ROOT, run_cli
 
-    out = subprocess.run([sys.executable, "-m", "explorer", "evaluate", "--model", "LaiUhlrich2022", "--theta1", "-20",
-                          "--theta2", "90", "--theta3", "-110", "--pelvis-tilt", "-15", "--json"],
-                         capture_output=True, text=True, cwd=ROOT)
+    out = run_cli("evaluate", "--model", "LaiUhlrich2022", "--theta1", "-20", "--theta2", "90", "--theta3", "-110",
+                  "--pelvis-tilt", "-15", "--json", cwd=ROOT)
     assert out.returncode == 0, out.stderr
     row = json.loads(out.stdout)["rows"][0]
     a = row["opensim_angles"]

@@ -100,3 +100,29 @@ def run_cli(*args, cwd=None):
     finally:
         os.chdir(here)
     return subprocess.CompletedProcess(["explorer", *argv], code, out.getvalue(), err.getvalue())
+
+
+def run_script(script, *args):
+    """`python scripts/SCRIPT ARGS` (check=True) run in this process (runpy, as `__main__`, its stdout captured):
+    the same script and arguments without a fresh interpreter's start-up and numba's loading (~2 s of CPU each
+    time). A failure raises, as check=True would."""
+    import contextlib
+    import io
+    import os
+    import runpy
+    import sys
+
+    path = ROOT / "scripts" / script
+    argv, out, here = sys.argv, io.StringIO(), os.getcwd()
+    sys.argv = [str(path), *(str(a) for a in args)]
+    try:
+        os.chdir(ROOT)  # where the tests ran it
+        with contextlib.redirect_stdout(out):
+            runpy.run_path(str(path), run_name="__main__")
+    except SystemExit as e:
+        if e.code not in (None, 0):
+            raise AssertionError(f"{script} exited {e.code}: {out.getvalue()[-2000:]}") from None
+    finally:
+        sys.argv = argv
+        os.chdir(here)
+    return out.getvalue()

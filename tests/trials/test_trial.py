@@ -2,8 +2,6 @@
 recordings, chair contact, Figure 4 with spread, video against motion capture, and the CLI."""
 
 import json
-import subprocess
-import sys
 
 import numpy as np
 import pandas as pd
@@ -14,7 +12,7 @@ from explorer.errors import InputError
 from explorer.trials import agreement, phases, trial
 from explorer.trials import figure4 as f4
 from explorer.trials.trial import TRIALS_DIR
-from tests.support import ROOT, run_cli
+from tests.support import ROOT, run_cli, run_script
 
 WALK = TRIALS_DIR / "subject01_walk1_ik.mot"
 GRF = TRIALS_DIR / "subject01_walk1_grf.mot"
@@ -307,8 +305,7 @@ def test_compare_trials_cli(tmp_path):
 
 def test_video_vs_mocap_report_is_current(tmp_path):
     out = tmp_path / "video_vs_mocap.md"
-    subprocess.run([sys.executable, str(ROOT / "scripts" / "video_vs_mocap_report.py"), "--out", str(out)],
-                   check=True, cwd=ROOT, capture_output=True)
+    run_script("video_vs_mocap_report.py", "--out", out)
     assert out.read_text() == (ROOT / "docs" / "video_vs_mocap.md").read_text()
 
 
