@@ -267,6 +267,8 @@ def test_a_ten_thousand_deep_body_chain_is_refused_and_a_long_one_read_in_linear
     refused(ModelError, lambda: explorer.evaluate(model, fuzzing.CHECK_POSTURE), "big")  # no 4-link chain in it
 
 
+@pytest.mark.serial  # its time limits are on ~2 s of parsing (blocks.yaml: 2.1 s of CPU, limit 5 s): beside the other worker
+# and another user's work on a 2-core machine it took 11-14 s and failed; run alone, as the other time limits are
 def test_elements_nested_a_hundred_thousand_deep(tmp_path):
     deep = "<a>" * 10**5 + "</a>" * 10**5
     f = write(tmp_path, "nested.osim", GAIT.replace("<max_isometric_force>", deep + "<max_isometric_force>", 1))
