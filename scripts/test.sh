@@ -14,6 +14,13 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
+# Bytecode cached outside the tree (an environment may forbid writing it beside the sources): otherwise each of
+# the suite's processes (pytest workers, the CLI and servers the tests start) compiles every module again.
+unset PYTHONDONTWRITEBYTECODE
+export PYTHONPYCACHEPREFIX="${PYTHONPYCACHEPREFIX:-${XDG_CACHE_HOME:-$HOME/.cache}/explorer/pycache}"
+# The two pytest workers fill the two cores: a BLAS pool of its own in each would only time-slice them.
+workers() { OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 MKL_NUM_THREADS=1 python -m pytest -q -n 2 --dist worksteal "$@"; }
+
 quick=0
 args=()
 for a in "$@"; do
@@ -24,7 +31,7 @@ if [ "$quick" = 1 ]; then
     python -c "import explorer.dynamics.warm"  # compile (or load) the numba loops once, before the tests
     quick="not e2e and not opensim and not slow"
     status=0
-    python -m pytest -q -n 2 --dist worksteal -m "$quick and not serial" ${args[@]+"${args[@]}"} || status=$?
+    workers -m "$quick and not serial" ${args[@]+"${args[@]}"} || status=$?
     python -m pytest -q -m "$quick and serial" ${args[@]+"${args[@]}"} || status=$?
     exit $status
 fi
@@ -42,6 +49,6 @@ if [ ${#args[@]} -gt 0 ]; then
     exec python -m pytest -q "${args[@]}"
 fi
 status=0
-python -m pytest -q -n 2 --dist worksteal -m "not serial" || status=$?
+workers -m "not serial" || status=$?
 python -m pytest -q -m serial || status=$?
 exit $status

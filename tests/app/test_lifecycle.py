@@ -159,6 +159,7 @@ def test_hostile_uploads_leave_the_others_at_normal_latency(app):
     assert not [p for p in app.tmp.iterdir() if not p.name.startswith("pymp-")], "an upload left a file"
 
 
+@pytest.mark.slow  # a load of uploads
 def test_six_uploads_of_one_model_and_no_file_left(app):
     data = bundled_osim("gait2354").read_bytes()
 

@@ -40,6 +40,7 @@ def errors(caplog):
     return [r.getMessage()[:300] for r in caplog.records if r.levelno >= logging.WARNING]
 
 
+@pytest.mark.slow  # a load of uploads
 def test_forty_uploads_back_to_back_forty_answers_each_naming_its_file(app, caplog):
     data = bundled_osim("gait2354").read_bytes()
     names = [f"upload{i:02d}.osim" for i in range(40)]
@@ -87,6 +88,7 @@ def test_same_bytes_under_a_new_name_announced_under_the_new_name(app, caplog):
     assert not errors(caplog)
 
 
+@pytest.mark.slow  # load: switches under a stream of moves
 def test_model_switches_while_the_sliders_move(app, caplog):
     other = bundled_osim("gait2392").read_bytes()
 

@@ -3,6 +3,7 @@
 import gc
 
 import numpy as np
+import pytest
 
 import explorer
 from explorer.dynamics.compiled_model import CompiledModel, compiled_model
@@ -25,6 +26,7 @@ def test_built_once_per_model_and_evaluated_alike(gait2354):
     assert np.array_equal(a.task_potentials, b.task_potentials) and a.muscles == b.muscles == cm.muscles
 
 
+@pytest.mark.slow  # memory over time: a soak
 def test_twenty_models_read_evaluated_and_dropped_leave_no_compiled_model_behind():
     """Nothing derived from a model outlives it: no cache keyed on models keeps them alive."""
     import tracemalloc
