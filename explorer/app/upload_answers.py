@@ -36,14 +36,15 @@ _tabs_lock = threading.Lock()
 
 
 class _ReadTime:
-    """How long an upload takes to read and take in, lately (an exponential mean over every tab's, in s)."""
+    """How long an upload takes to read and take in, lately: the longest of every tab's last 8 (s)."""
 
     def __init__(self, start: float = 0.5):
-        self.seconds, self._lock = start, threading.Lock()
+        self.seconds, self._recent, self._lock = start, deque(maxlen=8), threading.Lock()
 
     def add(self, seconds: float) -> None:
         with self._lock:
-            self.seconds = 0.7 * self.seconds + 0.3 * seconds
+            self._recent.append(seconds)
+            self.seconds = max(self._recent)
 
 
 READ_TIME = _ReadTime()
