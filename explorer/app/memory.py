@@ -1,6 +1,13 @@
 """The server process's memory given back: glibc keeps freed memory in per-thread arenas (a server with
 many threads grows one per thread) and returns little of it to the system on its own. `limit_arenas` caps
-the arenas at start; `give_back` (after a tab closes) returns the free pages. No-ops without glibc."""
+the arenas at start; `give_back` (after a tab closes) returns the free pages. No-ops without glibc.
+
+Python's cycle collector: a full collection walks every object of the process (~260,000 with numba,
+matplotlib and viser loaded, 0.25 s of CPU holding the GIL: every tab's updates stalled meanwhile, and
+a class of 100 holds 200,000 more). So memory is given back only once no tab is open (a tab closing
+while others stay leaves its cycles to Python's own collector), and `give_back` freezes what survives
+it (gc.freeze: the server's own modules and shared caches, which no later collection walks again;
+unfrozen and collected at the next `give_back`)."""
 
 from __future__ import annotations
 
@@ -39,8 +46,11 @@ def limit_arenas(n: int = ARENAS, mmap_threshold: int = MMAP_THRESHOLD) -> bool:
 
 
 def give_back() -> None:
-    """Collect unreachable objects, then return free heap pages to the system."""
+    """Collect unreachable objects (the frozen ones too), freeze the survivors, then return free heap pages
+    to the system."""
+    gc.unfreeze()
     gc.collect()
+    gc.freeze()
     if _LIBC is not None:
         _LIBC.malloc_trim(0)
 
@@ -49,10 +59,12 @@ GIVE_BACK_AFTER_S = (1.0, 3.0, 10.0)
 
 
 class Later:
-    """give_back() after each of `delays` seconds (a daemon thread), until cancelled."""
+    """give_back() after each of `delays` seconds (a daemon thread), until cancelled; only while `idle()`
+    (if given: no tab is open)."""
 
-    def __init__(self, delays=()):
+    def __init__(self, delays=(), idle=None):
         self._cancel = threading.Event()
+        self._idle = idle
         self.thread = None
         if delays:
             self.thread = threading.Thread(target=self._run, args=(tuple(delays),), daemon=True, name="give-back")
@@ -63,14 +75,15 @@ class Later:
         for d in delays:
             if self._cancel.wait(max(0.0, t0 + d - time.monotonic())):
                 return
-            give_back()
+            if self._idle is None or self._idle():
+                give_back()
 
     def cancel(self) -> None:
         self._cancel.set()
 
 
-def give_back_later(delays=GIVE_BACK_AFTER_S) -> Later:
-    return Later(delays)
+def give_back_later(delays=GIVE_BACK_AFTER_S, idle=None) -> Later:
+    return Later(delays, idle)
 
 
 def rss_mb() -> float | None:

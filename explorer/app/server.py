@@ -87,6 +87,8 @@ class App:
         self.server.on_client_disconnect(self._disconnect)
         if prewarm:
             threading.Thread(target=self.cache.grid, args=(explorer.Options(),), daemon=True).start()
+        memory.give_back()  # what the server loaded is frozen: the collections while tabs are open skip it
+        self._first_tab = True  # ... and what the first tab loaded for every tab (lazy imports, shared caches)
 
     @property
     def cache(self):
@@ -125,6 +127,9 @@ class App:
             gone = cid in self._gone
             if not gone:
                 self.tabs[cid] = tab
+            first, self._first_tab = self._first_tab, False
+        if first:
+            threading.Thread(target=memory.give_back, daemon=True, name="give-back").start()
         if gone:  # the browser closed the tab while it was being built: nothing of it stays
             tab.close()
             self._forget(cid)
@@ -149,7 +154,7 @@ class App:
         with self._tabs_lock:
             self._gone.discard(cid)
             self._trim.cancel()
-            self._trim = memory.give_back_later()
+            self._trim = memory.give_back_later(idle=lambda: self.open_tabs() == 0)
 
     def _address(self, client_id) -> str:
         """The tab's remote IP (for --presenter: the first tab from 127.0.0.1); '' when viser does not say."""

@@ -30,3 +30,26 @@ def test_arenas_and_mmap_threshold_are_set_where_glibc_is():
     assert memory.limit_arenas() is (memory._LIBC is not None)
     memory.give_back()  # never fails, with or without glibc
     assert memory.rss_mb() is None or memory.rss_mb() > 0
+
+
+
+def test_what_survives_a_give_back_is_frozen_and_tabs_open_skip_it(monkeypatch):
+    import gc
+
+    try:
+        memory.give_back()  # everything collected, the survivors frozen: later collections skip them
+        assert gc.get_freeze_count() > 0
+        cycle = []
+        cycle.append(cycle)
+        ref = id(cycle)
+        del cycle
+        memory.give_back()  # the frozen objects are collected too
+        assert ref not in map(id, gc.get_objects())
+    finally:
+        gc.unfreeze()
+    calls = []
+    monkeypatch.setattr(memory, "give_back", lambda: calls.append(1))
+    idle = iter((False, True))
+    later = memory.Later((0.0, 0.01), idle=lambda: next(idle))
+    later.thread.join(10)
+    assert calls == [1]  # only once no tab is open
