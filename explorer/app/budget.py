@@ -21,6 +21,7 @@ SHARE = 0.25  # of the time, for redraws, while several tabs move ...
 FULL_SHARE_MOVERS = 5  # ... up to this many; beyond, the share falls in proportion (a class: every posture
 MIN_SHARE = 0.08  # update costs the one Python process more than any figure), to no less than this
 MOVING_S = 0.6  # a tab counts as moving this long after its last posture update
+POLL_S = 0.5  # a waiting redraw checks this often whether it is still wanted (its tab open) or timed out
 
 
 class Cancelled(Exception):
@@ -30,7 +31,7 @@ class Cancelled(Exception):
 class Budget:
     def __init__(self, share: float = SHARE, moving_s: float = MOVING_S, clock=time.monotonic):
         self.share, self.moving_s, self.clock = share, moving_s, clock
-        self._cv = threading.Condition()
+        self._lock = threading.Lock()
         self._queue: deque = deque()
         self._busy = False
         self._open_at = 0.0
@@ -59,28 +60,39 @@ class Budget:
     @contextmanager
     def slot(self, timeout: float | None = None, cancelled=None):
         """Hold the gate for one redraw (first come, first served). TimeoutError past `timeout` s; Cancelled
-        as soon as `cancelled()` is true while waiting (e.g. its tab closed)."""
-        ticket = object()
+        as soon as `cancelled()` is true while waiting (checked every POLL_S s: e.g. its tab closed).
+
+        Each waiting redraw sleeps on its own event, woken only when it reaches the head of the queue or
+        the gate is released while it is there: 30 tabs moving keep ~150 redraws waiting here (five
+        panels each), which a shared condition woke all at every release and every 0.25 s."""
+        ticket = threading.Event()
         end = None if timeout is None else self.clock() + timeout
-        with self._cv:
+        with self._lock:
             self._queue.append(ticket)
-            try:
-                while True:
+        try:
+            while True:
+                ticket.clear()  # a wake-up from here on is seen by the wait below
+                with self._lock:
+                    head = self._queue[0] is ticket
                     wait = self._open_at - self.clock()
-                    if self._queue[0] is ticket and not self._busy and wait <= 0:
+                    if head and not self._busy and wait <= 0:
+                        self._queue.popleft()
+                        self._busy = True
                         break
-                    if end is not None and self.clock() >= end:
-                        raise TimeoutError("redraw budget: waited too long")
-                    if cancelled is not None and cancelled():
-                        raise Cancelled()
-                    self._cv.wait(timeout=max(0.005, min(wait if wait > 0 else 0.25,
-                                                         0.25 if end is None else end - self.clock())))
-            except BaseException:
+                now = self.clock()
+                if end is not None and now >= end:
+                    raise TimeoutError("redraw budget: waited too long")
+                if cancelled is not None and cancelled():
+                    raise Cancelled()
+                pause = wait if head and not self._busy else POLL_S  # the head waits for the gate to open
+                ticket.wait(max(0.005, min(pause, POLL_S, float("inf") if end is None else end - now)))
+        except BaseException:
+            with self._lock:
+                was_head = bool(self._queue) and self._queue[0] is ticket
                 self._queue.remove(ticket)
-                self._cv.notify_all()
-                raise
-            self._queue.popleft()
-            self._busy = True
+                if was_head and self._queue:
+                    self._queue[0].set()
+            raise
         t0 = self.clock()
         try:
             yield
@@ -88,10 +100,10 @@ class Budget:
             d = self.clock() - t0
             share = self.share_for(self.movers())
             pause = d * (1 - share) / share
-            with self._cv:
+            with self._lock:
                 self._busy = False
                 self._open_at = self.clock() + pause
-                self._cv.notify_all()
-
+                if self._queue:
+                    self._queue[0].set()  # only the next in line wakes (at the gate's opening)
 
 BUDGET = Budget()
