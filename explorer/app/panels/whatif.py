@@ -55,8 +55,8 @@ class WhatIfPanel:
             self.jump = gui.add_button("Jump to result")
             self.jump.on_click(lambda _: report.guard("Jump", self._jump))
         self._job = Latest(self._show_compare, 0.3, report, "A/B compare", alive=lambda: not state.closed)
-        for ev in ("view", "display"):
-            state.subscribe(ev, lambda *_: self._job.request())
+        for ev in ("view", "display"):  # nothing to compare (no thread, no redraw) until A is pinned
+            state.subscribe(ev, lambda *_: self.pinned is not None and self._job.request())
         state.subscribe("model", self._on_model)
 
     def pin_a(self):
