@@ -51,6 +51,7 @@ class ClassroomPanel:
         self.state, self.report, self.client, self.hub = state, report, client, hub
         self.id = client.client_id
         self._poll_seen = None
+        self._shown = None  # the last status shown to a tab not presenting (the same again changes nothing)
         self._address = address
         self.follow = gui.add_button("Follow the presenter", visible=False, hint="a presenter is live: mirror their view")
         self.alone = gui.add_button("Explore alone", visible=False, hint="leave the presenter and move your own sliders")
@@ -172,6 +173,11 @@ class ClassroomPanel:
         self.report.guard("Classroom", self._show_status, st)
 
     def _show_status(self, st):
+        # a tab joining or leaving sends every member its status: the same as before for most of a class (30
+        # tabs joining were 900 redraws of the folder); what a presenter sees also follows the hub's results
+        if not st.you_present and st == self._shown:
+            return
+        self._shown = None if st.you_present else st
         text = status_text(st)
         if self.status.content != text:
             self.status.content = text
