@@ -73,6 +73,7 @@ class App:
         self.timing: list[float] = []
         self._pool = ThreadPoolExecutor(UPDATE_WORKERS, thread_name_prefix="update")
         viser_door.check_version()  # before anything else: viser outside the tested range is refused by name
+        viser_door.share_prop_hints()
         _check_port(host, port)
         self.server = viser.ViserServer(host=host, port=port, label="STS explorer", verbose=False)
         if self.server.get_port() != port:

@@ -16,14 +16,19 @@ Every name below that starts with an underscore, and viser's `_messages`, is int
 - A tab's remote address (`remote_address`).
 - Every file uploaded through a button, once each (`upload_files`): viser sets the button's value and then
   hands the callback only the button, so a callback reading the value can get the next upload's file.
+- Type hints once per props class (`share_prop_hints`): each handle computes the type hints of its props
+  class (typing.get_type_hints, 0.03-0.05 ms) the first time a property is set, once per handle, not per
+  class: a tab has ~250 handles.
 """
 
 from __future__ import annotations
 
+import functools
+import typing
 from importlib.metadata import PackageNotFoundError, version
 
 import numpy as np
-from viser import _messages
+from viser import _assignable_props_api, _messages
 
 TESTED = ("1.1.1", "1.2")  # viser >= TESTED[0], < TESTED[1]: the range the test suite ran on
 
@@ -60,6 +65,26 @@ def check_version(found: str | None = None) -> None:
     if not _parts(lo) <= _parts(found) < _parts(hi):
         raise ViserVersionError(f"viser {found} is installed; the explorer is tested with viser >= {lo}, < {hi} "
                                 f"(pip install 'viser>={lo},<{hi}')")
+
+
+# ---------------------------------------------------------------- type hints once per props class
+_HINTS: dict = {}
+
+
+def _prop_hints(handle) -> dict:
+    """viser's `_prop_hints`, computed once per props class (viser: once per handle)."""
+    cls = type(handle._impl.props)
+    hints = _HINTS.get(cls)
+    if hints is None:
+        hints = _HINTS[cls] = typing.get_type_hints(cls)
+    return hints
+
+
+def share_prop_hints() -> None:
+    """viser's handles find their props' type hints in one table per props class."""
+    base = _assignable_props_api.AssignablePropsBase
+    if isinstance(base.__dict__.get("_prop_hints"), functools.cached_property):
+        base._prop_hints = property(_prop_hints)
 
 
 # ---------------------------------------------------------------- scene changes as viser's own messages
