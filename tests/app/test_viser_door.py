@@ -142,3 +142,20 @@ def test_upload_files_gives_each_file_once_in_order(server):
     assert b.value.name == "b.osim"
     assert [take().name, take().name] == ["a.osim", "b.osim"]
     assert take().name == "b.osim"  # none left: the button's value
+
+
+def test_handles_share_their_props_type_hints_and_setting_a_property_still_checks_it(server):
+    import typing
+
+    from explorer.app.viser_door import share_prop_hints
+
+    share_prop_hints()
+    a, b = server.gui.add_markdown("a"), server.gui.add_markdown("b")
+    assert a._prop_hints is b._prop_hints  # one table per props class, not one per handle
+    assert a._prop_hints == typing.get_type_hints(type(a._impl.props))
+    a.content = "changed"
+    assert a.content == "changed" and b.content == "b"
+    s = server.gui.add_slider("s", min=0.0, max=10.0, step=1.0, initial_value=1.0)
+    s.max = 20  # cast by the hint, as viser does
+    assert s.max == 20.0
+    a.remove(), b.remove(), s.remove()
