@@ -14,6 +14,23 @@ BONE_COLOR = (226, 214, 190)
 BONE_OPACITY = 0.7
 
 
+def wxyz_of(r) -> np.ndarray:
+    """(B, 3, 3) rotation matrices as (B, 4) unit quaternions (w, x, y, z): from the trace where it is well
+    away from -1 (every body of a sit-to-stand: ~10 us against ~40 us for viser's four-case conversion,
+    on every posture update of every tab), viser's conversion otherwise."""
+    t = 1.0 + r[:, 0, 0] + r[:, 1, 1] + r[:, 2, 2]
+    if not (t > 0.1).all():
+        return tf.SO3.from_matrix(r).wxyz
+    w = 0.5 * np.sqrt(t)
+    q = np.empty((len(r), 4))
+    q[:, 0] = w
+    k = 0.25 / w
+    q[:, 1] = (r[:, 2, 1] - r[:, 1, 2]) * k
+    q[:, 2] = (r[:, 0, 2] - r[:, 2, 0]) * k
+    q[:, 3] = (r[:, 1, 0] - r[:, 0, 1]) * k
+    return q
+
+
 class BoneNodes:
     def __init__(self, client, set_prop):
         """set_prop(handle, prop, value): the scene's change-only property update."""
@@ -78,7 +95,7 @@ class BoneNodes:
 
     def _place(self, nodes, pose):
         bodies, x = pose
-        wxyz = tf.SO3.from_matrix(x[:, :3, :3]).wxyz  # every body at once
+        wxyz = wxyz_of(x[:, :3, :3])  # every body at once
         for bi, b in enumerate(bodies):
             h = nodes.get(b)
             if h is not None:

@@ -276,3 +276,17 @@ def test_lighter_bones_while_the_posture_moves_and_the_full_ones_once_it_rests(g
     assert shown(light) == set(light) and not shown(full)
     with sc.for_export():  # an export renders the full bones
         assert not sc.moving and shown(full) == set(full) and not shown(light)
+
+
+def test_bone_quaternions_are_the_rotations_viser_would_send(gait2354):
+    import viser.transforms as tf
+
+    from explorer.app.bone_nodes import wxyz_of
+
+    res = explorer.evaluate(gait2354, [[t1, t2, t3, tilt] for t1 in (-40, 0) for t2 in (0, 140) for t3 in (-180, 0)
+                                       for tilt in (-60, 40)])
+    r = res.body_transforms[..., :3, :3].reshape(-1, 3, 3)
+    r = np.concatenate([r, np.diag([1.0, -1.0, -1.0])[None]])  # a half turn: viser's conversion is used
+    q = wxyz_of(r)
+    assert np.allclose(np.linalg.norm(q, axis=1), 1.0)
+    assert np.allclose(tf.SO3(q).as_matrix(), r, atol=1e-12)
