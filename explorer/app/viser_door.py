@@ -129,12 +129,17 @@ def guard_gui_messages(client, on_update, on_upload) -> None:
     """Call, before viser applies them, `on_update(handle, updates)` for each GUI value message of this
     tab (`updates`: the dict of properties the browser sent, which the call may edit: a key it deletes
     is not applied) and `on_upload(filename, size_bytes, part_count) -> bool` for each upload start
-    (False: viser ignores the transfer)."""
+    (False: viser ignores the transfer).
+
+    A tab's widgets are its own (client.gui): viser's echo of each value a browser sends to the
+    widget's other clients (`sync_cb`) has none to reach, and queued a message per slider move that
+    woke the tab's sender only to skip it: dropped for the widgets of this tab."""
     gui = client.gui
 
     def check_update(_client_id, msg: _messages.GuiUpdateMessage):
         handle = gui._gui_input_handle_from_uuid.get(msg.uuid)
         if handle is not None:
+            handle._impl.sync_cb = None  # see below
             on_update(handle, msg.updates)
 
     def check_upload(_client_id, msg: _messages.FileTransferStartUpload):

@@ -159,3 +159,21 @@ def test_handles_share_their_props_type_hints_and_setting_a_property_still_check
     s.max = 20  # cast by the hint, as viser does
     assert s.max == 20.0
     a.remove(), b.remove(), s.remove()
+
+
+def test_a_tabs_own_widgets_queue_no_echo_for_other_clients():
+    from types import SimpleNamespace
+
+    from viser import _messages
+
+    from explorer.app.viser_door import guard_gui_messages
+
+    impl = SimpleNamespace(sync_cb=lambda *a: pytest.fail("echo queued"))
+    handle = SimpleNamespace(_impl=impl)
+    client = SimpleNamespace(gui=SimpleNamespace(_gui_input_handle_from_uuid={"u": handle}),
+                             _websock_connection=SimpleNamespace(_incoming_handlers={}))
+    seen = []
+    guard_gui_messages(client, lambda h, updates: seen.append((h, dict(updates))), lambda *a: True)
+    check = client._websock_connection._incoming_handlers[_messages.GuiUpdateMessage][0]
+    check(0, _messages.GuiUpdateMessage("u", {"value": 3.0}))
+    assert seen == [(handle, {"value": 3.0})] and impl.sync_cb is None
