@@ -81,16 +81,12 @@ class TabState(TeachingMixin, SessionMixin):
         self.options = explorer.Options()
         self.quantity = DEFAULT_QUANTITY
         self.strength: dict | None = None
-        self.sum_groups = False
-        self.presentation = False
+        self.sum_groups, self.presentation = False, False
         self.heat_axes = ("theta1", "theta3")  # the heatmap's x and y grid axes
-        self.trial = None
-        self.frame = 0
+        self.trial, self.frame = None, 0
         self.grid = None
-        self.closed = False
-        self._scheduled = False
-        self._done = None
-        self._res = None
+        self.closed, self._scheduled = False, False
+        self._done, self._res = None, None
         self._trial_res = (None, None)
         self.contributions = TrialContributions(self)  # what each muscle did along the trial, once computed
         self.muscles = list(self._evaluate(self.cache, self.options, self.theta0, self.posture).muscles)
@@ -304,6 +300,10 @@ class TabState(TeachingMixin, SessionMixin):
             self._request()
 
         threading.Thread(target=load, daemon=True, name="grid-load").start()
+
+    @property
+    def pending(self) -> bool:  # a newer posture (or setting) is waiting to be drawn, or being drawn
+        return self._scheduled
 
     def wait_idle(self, timeout=10.0):
         """Block until the newest inputs are drawn (tests and benchmarks)."""

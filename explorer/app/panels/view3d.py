@@ -7,8 +7,9 @@ view of that model is drawn: a rebuild on the thread that changed the model (an 
 callback pool) raced the drawing of the views (nodes moved while being removed, bones removed twice).
 The checkboxes that touch the scene take the same lock (the scene's own).
 
-While the posture keeps moving the scene draws lighter bones; SETTLE_S after the last move they are the
-full display meshes again (a frame's cost follows its triangles: app/bone_nodes.py)."""
+While the posture keeps moving the scene draws lighter bones; SETTLE_S after the last move drawn, with no
+newer one waiting, they are the full display meshes again (a frame's cost follows its triangles:
+app/bone_nodes.py)."""
 
 from __future__ import annotations
 
@@ -22,7 +23,7 @@ class ViewPanel:
     def __init__(self, gui, state, report, scene):
         self.state, self.scene = state, scene
         self._lock = scene.lock  # one of: a view drawn, the scene rebuilt, the bones settled, a checkbox applied
-        self._settle = AfterQuiet(scene.settle, SETTLE_S, report, "Bones")
+        self._settle = AfterQuiet(self._settle_if_resting, SETTLE_S, report, "Bones")
         self._model = state.view.model  # the model the scene's nodes are built for
         self.reset_view = gui.add_button("Reset view")
         self.reset_view.on_click(lambda _: report.guard("Reset view", scene.reset_view))
@@ -58,6 +59,15 @@ class ViewPanel:
             self.scene.show(view, bool(self.arrow.value))
             if self.scene.moving:
                 self._settle.request()
+
+    def _settle_if_resting(self):
+        """The full bones once the posture rests: not while a newer posture waits to be drawn (a loaded server
+        answers a tab more than SETTLE_S after its last answer while the slider still moves: 100 tabs swapped
+        the bone sets before and after nearly every update)."""
+        if self.state.pending and not self.state.closed:
+            self._settle.request()
+        else:
+            self.scene.settle()
 
     def _rebuild(self, view):
         """The scene's bones and muscle buffer for the view's model (before its first view is drawn)."""
