@@ -73,6 +73,7 @@ class App:
         self.timing: list[float] = []
         self._pool = ThreadPoolExecutor(UPDATE_WORKERS, thread_name_prefix="update")
         viser_door.check_version()  # before anything else: viser outside the tested range is refused by name
+        viser_door.share_prop_hints()
         _check_port(host, port)
         self.server = viser.ViserServer(host=host, port=port, label="STS explorer", verbose=False)
         if self.server.get_port() != port:
@@ -88,6 +89,8 @@ class App:
         if prewarm:
             threading.Thread(target=self.cache.grid, args=(explorer.Options(),), daemon=True).start()
             threading.Thread(target=uploads.start_readers, daemon=True).start()  # the first upload waits for none
+        memory.give_back()  # what the server loaded is frozen: the collections while tabs are open skip it
+        self._first_tab = True  # ... and what the first tab loaded for every tab (lazy imports, shared caches)
 
     @property
     def cache(self):
@@ -126,6 +129,9 @@ class App:
             gone = cid in self._gone
             if not gone:
                 self.tabs[cid] = tab
+            first, self._first_tab = self._first_tab, False
+        if first:
+            threading.Thread(target=memory.give_back, daemon=True, name="give-back").start()
         if gone:  # the browser closed the tab while it was being built: nothing of it stays
             tab.close()
             self._forget(cid)
@@ -150,7 +156,7 @@ class App:
         with self._tabs_lock:
             self._gone.discard(cid)
             self._trim.cancel()
-            self._trim = memory.give_back_later()
+            self._trim = memory.give_back_later(idle=lambda: self.open_tabs() == 0)
 
     def _address(self, client_id) -> str:
         """The tab's remote IP (for --presenter: the first tab from 127.0.0.1); '' when viser does not say."""
