@@ -42,6 +42,12 @@ CARUTHERS = {"gluteus maximus force (N)": (2009, 277), "gluteus maximus progress
 MEANS = ("gluteus maximus", "vasti", "hamstrings", "rect_fem_r", "gastrocnemius", "soleus_r")
 
 
+
+def closure(residual: float) -> str:
+    """The closure residual as a bound: below 1e-10 m/s² it is round-off, whose last digit moves with the order of
+    the arithmetic (a compiled loop, a BLAS thread count); the page states the bound, a test keeps the page current."""
+    return "< 1e-10" if residual < 1e-10 else f"{residual:.0e}"
+
 def recordings():
     for label, model_name, what in RECORDINGS:
         if model_name is None:
@@ -81,7 +87,7 @@ def tables() -> list[str]:
             reserve = np.abs(np.nan_to_num(mc.pivot.reserves[k])).max()
             head.append(f"| {label} | {legs} | {mc.repetitions.count} | {pm(peaks['gluteus maximus']['force'], 0)} | "
                         f"{pm(peaks['gluteus maximus']['progression'], 2)} | {pm(peaks[soleus]['support'], 2)} | "
-                        f"{pm(peaks['vasti']['support'], 2)} | {np.nanmax(mc.pivot.contributions.closure_residual[k]):.0e} | "
+                        f"{pm(peaks['vasti']['support'], 2)} | {closure(np.nanmax(mc.pivot.contributions.closure_residual[k]))} | "
                         f"{reserve:.1f} |")
             if label.startswith("motion capture, gait2354"):
                 summ = cr.summary(cr.rise_means(mc))
