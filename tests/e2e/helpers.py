@@ -59,13 +59,19 @@ def wait_image(page, width: int, height: int, timeout=30000):
         timeout=timeout)
 
 
-def image_of_size(page, width: int, height: int) -> str:
-    """The src of the only image of that natural size (a figure rendered at a known size)."""
-    srcs = page.eval_on_selector_all(
-        "img", "(els, s) => els.filter(i => i.naturalWidth === s[0] && i.naturalHeight === s[1]).map(i => i.src)",
-        [width, height])
-    assert len(srcs) == 1, f"{len(srcs)} images of {width} x {height}"
-    return srcs[0]
+def image_of_size(page, width: int, height: int, timeout=30000) -> str:
+    """The src of the only image of that natural size (a figure rendered at a known size). Waited for: while a figure
+    is replaced (drawn off the thread that changed the tab), its new image has no size until decoded."""
+    from playwright.sync_api import TimeoutError as PlaywrightTimeout
+
+    try:
+        return page.wait_for_function(
+            "s => { const a = [...document.images].filter(i => i.naturalWidth === s[0] && i.naturalHeight === s[1]);"
+            " return a.length === 1 ? a[0].src : null; }", arg=[width, height], timeout=timeout).json_value()
+    except PlaywrightTimeout:
+        n = page.eval_on_selector_all("img", "(els, s) => els.filter(i => i.naturalWidth === s[0] && "
+                                      "i.naturalHeight === s[1]).length", [width, height])
+        raise AssertionError(f"{n} images of {width} x {height}") from None
 
 
 def wait_change(page, fn, before, timeout=10.0):
