@@ -87,8 +87,11 @@ class Latest:
     would otherwise redraw after every move: each redraw is images and tables the browser re-renders
     while it draws the 3D view). One worker thread per burst; calls never overlap."""
 
-    def __init__(self, fn, delay: float, report, what: str, alive=None, pace: float = PACE_S, gated=True):
+    def __init__(self, fn, delay: float, report, what: str, alive=None, pace: float = PACE_S, gated=True, daemon=True):
         self.fn, self.delay, self.report, self.what, self.pace = fn, delay, report, what, pace
+        # daemon=False: a worker that may be inside a long C++ drawing (matplotlib) is joined at exit, never
+        # frozen mid-call while the interpreter finalises (that crashed the process at exit, SIGSEGV/abort)
+        self.daemon = daemon
         self.gated = gated  # inside the redraw budget every tab's redraws share (BUDGET)
         self.alive = alive or (lambda: True)  # False once the tab is gone: pending redraws are dropped
         self._lock = threading.Lock()
@@ -103,7 +106,7 @@ class Latest:
             if self._busy:
                 return
             self._busy = True
-        threading.Thread(target=self._work, daemon=True).start()
+        threading.Thread(target=self._work, daemon=self.daemon).start()
 
     def _work(self):
         while True:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import logging
+import threading
 from pathlib import Path
 
 import explorer
@@ -52,6 +53,9 @@ class ModelPanel:
         self.names = {}  # label -> the file name it was uploaded under
         self._silent = Quiet()  # the widgets' echoes of what the state set, per thread
         self._named = (None, None)  # (model, the file name it was uploaded under), for the info line
+        # Model switches in the order they began: a pick still loading when a later pick or an upload began is
+        # dropped, not applied over it (viser's callback threads and the upload workers run side by side).
+        self._began, self._switching = 0, threading.RLock()
         with gui.add_folder("Model & groups", expand_by_default=False):
             first = self._initial_label()  # a --model/--session model is listed too (viser needs it among the options)
             self.pick = gui.add_dropdown("Model", tuple(MODELS) + tuple(self.models), initial_value=first)
@@ -95,16 +99,24 @@ class ModelPanel:
         pivot = next(k for k, v in PIVOT_LABELS.items() if v == self.pivot.value)
         self.state.set_options(pivot, self.bilateral.value, self.welded.value)
 
+    def _begin(self) -> int:
+        with self._switching:
+            self._began += 1
+            return self._began
+
     def _on_pick(self):
-        label = self.pick.value
+        began, label = self._begin(), self.pick.value
         model = self.models[label] if label in self.models else explorer.load_model(MODELS[label])
         name = self.names.get(label)
-        if model is not self.state.model:
-            self._named = (model, name)
-            self.state.set_model(model)
-        elif name != self._named[1]:  # the same content uploaded under another name
-            self._named = (model, name)
-            self._show_info(model)
+        with self._switching:
+            if began != self._began:
+                return  # a later pick or upload began meanwhile: it is the one the tab takes
+            if model is not self.state.model:
+                self._named = (model, name)
+                self.state.set_model(model)
+            elif name != self._named[1]:  # the same content uploaded under another name
+                self._named = (model, name)
+                self._show_info(model)
 
     def _on_upload(self, f):
         """Read by explorer.app.uploads (size and time limits, a child process, no file left behind; one Model per
@@ -115,10 +127,12 @@ class ModelPanel:
         name = uploads.safe_name(f.name) if str(f.name).lower().endswith(".osim") else f.name
         before = self._named
         try:
+            self._begin()  # a pick still loading is dropped
             up = uploads.read_model_upload(f.name, f.content)
             model = up.model
-            self._named = (model, up.name)
-            self.state.set_model(model)  # evaluates once first: a model that cannot be evaluated is refused
+            with self._switching:
+                self._named = (model, up.name)
+                self.state.set_model(model)  # evaluates once first: a model that cannot be evaluated is refused
         except (explorer.ModelError, explorer.InputError) as err:
             msg = str(err).splitlines()[0] if str(err) else type(err).__name__
             log.info("model upload %s rejected: %s", name, msg)

@@ -98,7 +98,7 @@ class TrialPanel:
         # The figures are drawn off the thread that changed the tab (an upload is answered, a model switched,
         # before they are), one drawing at a time (self._drawing), the newest request only.
         self._drawing = threading.RLock()
-        self._redraw = Latest(self._render, 0.0, report, "Figure 4", alive=lambda: not state.closed)
+        self._redraw = Latest(self._render, 0.0, report, "Figure 4", alive=lambda: not state.closed, daemon=False)
         for ev in ("model", "options", "selected", "display"):
             state.subscribe(ev, lambda *_: self._redraw.request())
         state.subscribe("frame", lambda f: self._show_marker(echo=True))
