@@ -291,6 +291,36 @@ def print_report(a, r, log_errors):
         print(f"  error: {e[:200]}")
 
 
+
+def start_server(folder: Path, seconds: float = 60.0):
+    """launch.py on a free port of 127.0.0.1, its exports and log in `folder`, once it serves: (process, port, log)."""
+    port, log = free_port(), folder / "server.log"
+    with open(log, "w") as fh:
+        proc = subprocess.Popen([sys.executable, str(ROOT / "launch.py"), "--port", str(port), "--exports",
+                                 str(folder / "exports"), "--log-level", "WARNING"], cwd=folder, stdout=fh,
+                                stderr=subprocess.STDOUT, env={**os.environ, "PYTHONPATH": str(ROOT)})
+    deadline = time.time() + seconds
+    while "serving at" not in log.read_text():
+        if proc.poll() is not None or time.time() > deadline:
+            proc.kill()
+            raise SystemExit(f"server did not start: {log.read_text()[-1000:]}")
+        time.sleep(0.2)
+    return proc, port, log
+
+
+def stop_server(proc) -> None:
+    proc.terminate()
+    try:
+        proc.wait(10)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+
+
+def log_errors(log: Path) -> list[str]:
+    """The server log's ERROR lines and tracebacks."""
+    return [ln for ln in log.read_text().splitlines() if " ERROR " in ln or ln.startswith("Traceback")]
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--clients", type=int, default=30)
@@ -312,34 +342,14 @@ def main(argv=None):
     tmp = tempfile.TemporaryDirectory(prefix="bench_server_")
     try:
         if port is None:
-            port = free_port()
-            log = Path(tmp.name) / "server.log"
-            env = {**os.environ, "PYTHONPATH": str(ROOT)}
-            with open(log, "w") as fh:
-                proc = subprocess.Popen([sys.executable, str(ROOT / "launch.py"), "--port", str(port), "--exports",
-                                         str(Path(tmp.name) / "exports"), "--log-level", "WARNING"],
-                                        cwd=tmp.name, stdout=fh, stderr=subprocess.STDOUT, env=env)
+            proc, port, log = start_server(Path(tmp.name))
             pid = proc.pid
-            deadline = time.time() + 60
-            while "serving at" not in log.read_text():
-                if proc.poll() is not None or time.time() > deadline:
-                    raise SystemExit(f"server did not start: {log.read_text()[-1000:]}")
-                time.sleep(0.2)
         r = asyncio.run(run(a, f"ws://127.0.0.1:{port}", pid))
-        log_errors = []
-        if log is not None:
-            text = log.read_text()
-            log_errors = [ln for ln in text.splitlines() if " ERROR " in ln or ln.startswith("Traceback")]
-        print_report(a, r, [f"server log: {e}" for e in log_errors])
+        print_report(a, r, [f"server log: {e}" for e in (log_errors(log) if log is not None else [])])
     finally:
         if proc is not None:
-            proc.terminate()
-            try:
-                proc.wait(10)
-            except subprocess.TimeoutExpired:
-                proc.kill()
+            stop_server(proc)
         tmp.cleanup()
-
 
 if __name__ == "__main__":
     main()

@@ -20,11 +20,9 @@ from __future__ import annotations
 
 import argparse
 import asyncio
-import os
 import random
 import re
 import statistics
-import subprocess
 import sys
 import tempfile
 import time
@@ -35,7 +33,7 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "scripts"))
 
 import viser  # noqa: E402
-from bench_server import Tab, free_port, pct  # noqa: E402
+from bench_server import Tab, log_errors, pct, start_server, stop_server  # noqa: E402
 
 from tests.support import fuzzing  # noqa: E402
 from tests.support.viser_ws import ViserClient  # noqa: E402
@@ -212,27 +210,13 @@ def main():
     a = ap.parse_args()
     if a.port:
         return asyncio.run(run(a, f"ws://127.0.0.1:{a.port}"))
-    port = free_port()
     with tempfile.TemporaryDirectory(prefix="bench_uploads_") as tmp:
-        log = Path(tmp) / "server.log"
-        with open(log, "w") as fh:
-            proc = subprocess.Popen([sys.executable, str(ROOT / "launch.py"), "--port", str(port), "--exports",
-                                     str(Path(tmp) / "exports"), "--log-level", "WARNING"], cwd=tmp, stdout=fh,
-                                    stderr=subprocess.STDOUT, env={**os.environ, "PYTHONPATH": str(ROOT)})
+        proc, port, log = start_server(Path(tmp), 120.0)
         try:
-            deadline = time.time() + 120
-            while "serving at" not in log.read_text():
-                if proc.poll() is not None or time.time() > deadline:
-                    raise SystemExit(f"server did not start: {log.read_text()[-1000:]}")
-                time.sleep(0.2)
             return asyncio.run(run(a, f"ws://127.0.0.1:{port}"))
         finally:
-            proc.terminate()
-            try:
-                proc.wait(10)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-            errors = [ln for ln in log.read_text().splitlines() if " ERROR " in ln or ln.startswith("Traceback")]
+            stop_server(proc)
+            errors = log_errors(log)
             print(f"  server log ERROR lines                     {len(errors)}" + (f": {errors[:3]}" if errors else ""))
 
 if __name__ == "__main__":
