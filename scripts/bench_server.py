@@ -10,9 +10,11 @@ dragging. Reported:
   - cross-talk (a posture text that is not this client's), errors (red notifications, disconnects,
     ERROR lines in the server log when the bench started the server);
   - session setup time, a new tab's first scene while the others move, bytes received;
-  - server RSS before, peak, with N tabs, and after they leave.
+  - server memory (PSS over its processes) before, peak, with N tabs, and after they leave; CPU per update
+    over all its processes.
 
     python scripts/bench_server.py [--clients 30] [--rate 5] [--duration 20]        # starts its own server
+    python scripts/bench_server.py --clients 100 --workers 2                        # ... a room of 2 workers
     python scripts/bench_server.py --port 8080 [--pid PID]                          # an already running server
 
 Loops are bounded: every wait has a timeout, the run ends by itself.
@@ -24,6 +26,7 @@ import argparse
 import asyncio
 import os
 import random
+import shutil
 import socket
 import statistics
 import subprocess
@@ -51,27 +54,60 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
+def tree(pid: int) -> list[int]:
+    """The server's processes: `pid` and its descendants (a room's workers, the upload readers)."""
+    parents = {}
+    for d in Path("/proc").iterdir():
+        if d.name.isdigit():
+            try:
+                parents[int(d.name)] = int((d / "stat").read_text().rsplit(")", 1)[1].split()[1])
+            except (OSError, IndexError, ValueError):
+                pass
+    out, todo = [], [pid]
+    while todo:
+        p = todo.pop()
+        out.append(p)
+        todo += [c for c, pp in parents.items() if pp == p]
+    return out
+
+
+def _status_kb(pid: int, path: str, key: str) -> int:
+    try:
+        for line in Path(f"/proc/{pid}/{path}").read_text().splitlines():
+            if line.startswith(key):
+                return int(line.split()[1])
+    except (OSError, ValueError, IndexError):
+        pass
+    return 0
+
+
 def rss_mb(pid: int | None) -> float | None:
+    """The server's memory: the proportional set size (PSS) summed over its processes (pages a room's forked
+    workers share are counted once); for one process about its RSS less its share of the system libraries."""
     if pid is None:
         return None
-    try:
-        for line in Path(f"/proc/{pid}/status").read_text().splitlines():
-            if line.startswith("VmRSS:"):
-                return int(line.split()[1]) / 1024
-    except OSError:
+    return sum(_status_kb(p, "smaps_rollup", "Pss:") for p in tree(pid)) / 1024 or None
+
+
+def rss_sum_mb(pid: int | None) -> float | None:
+    """Each process's resident set summed (shared pages counted in every process that maps them)."""
+    if pid is None:
         return None
-    return None
+    return sum(_status_kb(p, "status", "VmRSS:") for p in tree(pid)) / 1024 or None
 
 
 def cpu_s(pid: int | None) -> float | None:
-    """User + system CPU seconds the process has used (its threads included)."""
+    """User + system CPU seconds the server's processes have used (threads and reaped children included)."""
     if pid is None:
         return None
-    try:
-        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
-        return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
-    except (OSError, IndexError, ValueError):
-        return None
+    total = 0
+    for p in tree(pid):
+        try:
+            fields = Path(f"/proc/{p}/stat").read_text().rsplit(")", 1)[1].split()
+            total += sum(int(fields[i]) for i in (11, 12, 13, 14))
+        except (OSError, IndexError, ValueError):
+            continue
+    return total / os.sysconf("SC_CLK_TCK")
 
 
 def identity(k: int) -> tuple[int, int]:
@@ -172,23 +208,26 @@ async def run(a, url, pid):
     rng = random.Random(a.seed)
     report = {"rss_before": rss_mb(pid)}
     # a warm-up tab: the server's shared data (grid) is ready before the measured clients come
-    warm = ViserClient(url, viser.__version__)
-    await warm.connect(a.timeout)
-    await warm.wait(lambda: warm.rows is not None, a.timeout)
+    # (a room: enough of them that each worker very likely had one; the kernel picks the worker)
+    warms = [ViserClient(url, viser.__version__) for _ in range(1 if a.workers == 1 else 4 * a.workers)]
+    await asyncio.gather(*(w.connect(a.timeout) for w in warms))
+    await asyncio.gather(*(w.wait(lambda w=w: w.rows is not None, a.timeout) for w in warms))
     await asyncio.sleep(a.settle)
-    await warm.close()
+    await asyncio.gather(*(w.close() for w in warms))
     await asyncio.sleep(1.0)
     report["rss_idle"] = rss_mb(pid)
 
     tabs = [Tab(k, url, a.rate) for k in range(a.clients)]
-    peak = [report["rss_idle"] or 0.0]
+    peak, peak_sum = [report["rss_idle"] or 0.0], [0.0]
     stop_sampling = asyncio.Event()
 
     async def sample():
         while not stop_sampling.is_set():
-            r = rss_mb(pid)
+            r, r_sum = rss_mb(pid), rss_sum_mb(pid)
             if r:
                 peak[0] = max(peak[0], r)
+            if r_sum:
+                peak_sum[0] = max(peak_sum[0], r_sum)
             await asyncio.sleep(0.5)
 
     sampler = asyncio.create_task(sample())
@@ -226,7 +265,7 @@ async def run(a, url, pid):
     report["rss_after"] = rss_mb(pid)
     stop_sampling.set()
     await sampler
-    report["rss_peak"] = peak[0]
+    report["rss_peak"], report["rss_sum_peak"] = peak[0], peak_sum[0]
 
     lat = [(ans - t_sent) * 1e3 for t in live for (t_sent, _), ans in zip(t.moves, t.answered) if ans is not None]
     n_moves = sum(len(t.moves) for t in live)
@@ -258,7 +297,8 @@ def print_report(a, r, log_errors):
     first_scene = [p[1] for p in r["probes"] if p[1] is not None]
     first_text = [p[2] for p in r["probes"] if p[2] is not None]
     errors = r["errors"] + log_errors
-    print(f"\n{a.clients} clients x {a.rate:g} Hz for {a.duration:g} s (theta1 moves; {r['n_moves']} sent)")
+    print(f"\n{a.clients} clients x {a.rate:g} Hz for {a.duration:g} s (theta1 moves; {r['n_moves']} sent)"
+          + (f", server of {a.workers} worker processes" if a.workers > 1 else ""))
     rows = [
         ("slider -> posture text, median", fmt(statistics.median(lat) if lat else None, " ms")),
         ("slider -> posture text, p95", fmt(pct(lat, 95), " ms")),
@@ -281,8 +321,9 @@ def print_report(a, r, log_errors):
                                                                     " ms", 1)),
         ("machine load average (1 min) at the end of the moves", fmt(r.get("load"), "", 1)),
         ("received by the clients", f"{r['bytes_in'] / 1e6 / max(r['wall'], 1e-9):.1f} MB/s"),
-        ("server RSS: idle / peak / with tabs / after they left",
+        ("server memory (PSS, all its processes): idle / peak / with tabs / after they left",
          " / ".join(fmt(r[k], " MB") for k in ("rss_idle", "rss_peak", "rss_end", "rss_after"))),
+        ("server RSS summed over its processes, peak", fmt(r.get("rss_sum_peak"), " MB")),
     ]
     w = max(len(k) for k, _ in rows)
     for k, v in rows:
@@ -292,12 +333,13 @@ def print_report(a, r, log_errors):
 
 
 
-def start_server(folder: Path, seconds: float = 60.0):
+def start_server(folder: Path, seconds: float = 60.0, workers: int = 1):
     """launch.py on a free port of 127.0.0.1, its exports and log in `folder`, once it serves: (process, port, log)."""
     port, log = free_port(), folder / "server.log"
     with open(log, "w") as fh:
         proc = subprocess.Popen([sys.executable, str(ROOT / "launch.py"), "--port", str(port), "--exports",
-                                 str(folder / "exports"), "--log-level", "WARNING"], cwd=folder, stdout=fh,
+                                 str(folder / "exports"), "--log-level", "WARNING", "--workers", str(workers)],
+                                cwd=folder, stdout=fh,
                                 stderr=subprocess.STDOUT, env={**os.environ, "PYTHONPATH": str(ROOT)})
     deadline = time.time() + seconds
     while "serving at" not in log.read_text():
@@ -333,6 +375,8 @@ def main(argv=None):
     ap.add_argument("--settle", type=float, default=8.0, help="after the warm-up tab, before the clients (s)")
     ap.add_argument("--idle", type=float, default=5.0, help="after the clients leave, before the last RSS (s)")
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--keep-log", default=None, metavar="PATH", help="copy the server's log there at the end")
+    ap.add_argument("--workers", type=int, default=1, help="the server's worker processes (explorer serve --workers)")
     a = ap.parse_args(argv)
     if a.clients < 1 or a.rate <= 0 or a.duration <= 0:
         ap.error("--clients, --rate and --duration must be positive")
@@ -342,13 +386,15 @@ def main(argv=None):
     tmp = tempfile.TemporaryDirectory(prefix="bench_server_")
     try:
         if port is None:
-            proc, port, log = start_server(Path(tmp.name))
+            proc, port, log = start_server(Path(tmp.name), workers=a.workers)
             pid = proc.pid
         r = asyncio.run(run(a, f"ws://127.0.0.1:{port}", pid))
         print_report(a, r, [f"server log: {e}" for e in (log_errors(log) if log is not None else [])])
     finally:
         if proc is not None:
             stop_server(proc)
+        if a.keep_log and log is not None:
+            shutil.copy(log, a.keep_log)
         tmp.cleanup()
 
 if __name__ == "__main__":

@@ -56,11 +56,14 @@ def _check_port(host: str, port: int):
 
 class App:
     def __init__(self, model, host="127.0.0.1", port=8080, exports_dir="exports", prewarm=True, trial=None,
-                 grf=None, lesson=None, presenter=False, code=None, session=None):
+                 grf=None, lesson=None, presenter=False, code=None, session=None, classroom=None, caches=None,
+                 share_port=False):
+        """`classroom`, `caches` and `share_port`: a worker of a room served by several processes
+        (explorer.app.workers): the front process's classroom, its shared read-only data, its port."""
         self.model = model
         self.trial, self.grf = trial, grf  # --trial / --grf: each tab's initial trial (default: the real motion-capture one)
         self.session = session  # --session: an OpenCap session (its model is `model`) opened in every tab
-        self.caches = Caches(model)
+        self.caches = caches if caches is not None else Caches(model)
         self.exports_dir = Path(exports_dir).expanduser().resolve()  # printed at start, shown in Export
         self.tabs: dict[int, Tab] = {}
         self._gone: set[int] = set()  # clients that left, possibly while their tab was being built
@@ -69,12 +72,15 @@ class App:
         self._trim = memory.Later()
         memory.limit_arenas()
         self.lesson = lesson  # --lesson: loaded in every new tab
-        self.classroom = Classroom(code, presenter_from_loopback=presenter)  # its code is printed at start
+        self.classroom = classroom if classroom is not None else Classroom(code, presenter_from_loopback=presenter)
         self.timing: list[float] = []
         self._pool = ThreadPoolExecutor(UPDATE_WORKERS, thread_name_prefix="update")
         viser_door.check_version()  # before anything else: viser outside the tested range is refused by name
         viser_door.share_prop_hints()
-        _check_port(host, port)
+        if share_port:
+            viser_door.share_port()  # the front process checked the port; the other workers listen on it too
+        else:
+            _check_port(host, port)
         self.server = viser.ViserServer(host=host, port=port, label="STS explorer", verbose=False)
         if self.server.get_port() != port:
             got = self.server.get_port()

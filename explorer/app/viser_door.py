@@ -14,6 +14,7 @@ Every name below that starts with an underscore, and viser's `_messages`, is int
 - Checks in front of viser's own handlers of a tab's GUI messages (`guard_gui_messages`).
 - An image handle that keeps no copy of its pixels (`drop_image_pixels`).
 - A tab's remote address (`remote_address`).
+- The port shared by a room's worker processes (`share_port`).
 - Every file uploaded through a button, once each (`upload_files`): viser sets the button's value and then
   hands the callback only the button, so a callback reading the value can get the next upload's file.
 - Type hints once per props class (`share_prop_hints`): each handle computes the type hints of its props
@@ -203,3 +204,22 @@ def remote_address(server, client_id) -> str:
         return str(server._websock_server._live_connections[client_id].remote_address[0])
     except (AttributeError, KeyError, IndexError, TypeError):
         return ""
+
+
+def share_port() -> None:
+    """This process's viser server binds its port with SO_REUSEPORT (a room's worker processes, each with a server
+    on the one port: Linux hands each new connection, a browser tab's websocket, to one of them). viser calls
+    websockets' `serve` by its module attribute; the keyword reaches asyncio's `create_server`."""
+    import websockets.asyncio.server as ws_server
+
+    serve = ws_server.serve
+    if getattr(serve, "shares_port", False):
+        return
+
+    @functools.wraps(serve)
+    def shared(*args, **kwargs):
+        kwargs.setdefault("reuse_port", True)
+        return serve(*args, **kwargs)
+
+    shared.shares_port = True
+    ws_server.serve = shared

@@ -1,7 +1,7 @@
 """`explorer serve` (and `python -m explorer serve`, and `python launch.py`): the explorer in the browser.
 
     explorer serve [--host 127.0.0.1] [--port 8080] [--model PATH|NAME] [--exports DIR] [--trial PATH [--grf PATH]]
-                   [--session DIR|ZIP] [--lesson FILE] [--presenter] [--presenter-code CODE]
+                   [--session DIR|ZIP] [--lesson FILE] [--presenter] [--presenter-code CODE] [--workers N]
 
 Bad input is one line on stderr and exit status 2; a port in use, status 1.
 """
@@ -10,9 +10,11 @@ from __future__ import annotations
 
 import argparse
 import logging
+import signal
 import socket
 import sys
 import time
+from pathlib import Path
 
 from explorer.cli.arguments import model_help
 
@@ -31,6 +33,18 @@ def _port(text: str) -> int:
     if not 1 <= port <= 65535:
         raise argparse.ArgumentTypeError(f"{port} is not a port number (1-65535)")
     return port
+
+
+def _workers(text: str) -> int:
+    from explorer.app.workers import MAX_WORKERS
+
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number of worker processes (1-{MAX_WORKERS})") from None
+    if not 1 <= n <= MAX_WORKERS:
+        raise argparse.ArgumentTypeError(f"{n} worker processes: use 1 to {MAX_WORKERS}")
+    return n
 
 
 def _host(text: str) -> str:
@@ -92,6 +106,8 @@ def build_parser(prog: str = "explorer serve") -> argparse.ArgumentParser:
                     "presents without the code")
     ap.add_argument("--presenter-code", default=None, metavar="CODE", help="the presenter's code (4-32 letters or "
                     "digits; default: a random one, printed at start)")
+    ap.add_argument("--workers", type=_workers, default=1, metavar="N", help="worker processes serving the tabs "
+                    "behind the one port (default 1; 2 on two cores for a lecture hall of 100 tabs)")
     ap.add_argument("--log-level", default="INFO")
     return ap
 
@@ -100,7 +116,8 @@ def main(argv=None, prog: str = "explorer serve") -> int:
     """Serve the explorer until interrupted; 0, or 2 for bad input (one line), 1 for a port in use."""
     a = build_parser(prog).parse_args(argv)
     logging.basicConfig(level=getattr(logging, a.log_level.upper(), logging.INFO),
-                        format="%(asctime)s %(levelname)s %(name)s: %(message)s")
+                        format="%(asctime)s %(levelname)s " + ("%(processName)s " if a.workers > 1 else "")
+                        + "%(name)s: %(message)s")
     for noisy in ("websockets", "asyncio", "matplotlib", "PIL"):
         logging.getLogger(noisy).setLevel(logging.WARNING)
 
@@ -140,22 +157,43 @@ def main(argv=None, prog: str = "explorer serve") -> int:
         return 2
     from explorer.app.server import App, BadHost, PortInUse  # (viser and the figures: imported once the input is good)
 
+    kwargs = dict(host=a.host, port=a.port, exports_dir=a.exports, trial=a.trial, grf=a.grf, lesson=lesson,
+                  session=session)
+    code = code.upper() if code else None
     try:
-        app = App(model, host=a.host, port=a.port, exports_dir=a.exports, trial=a.trial, grf=a.grf, lesson=lesson,
-                  presenter=a.presenter, code=code.upper() if code else None, session=session)
+        if a.workers > 1:
+            from explorer.app.workers import Room, WorkerFailed
+
+            try:
+                app = Room(model, a.workers, code=code, presenter=a.presenter, **kwargs)
+            except WorkerFailed as e:
+                print(f"error: {e}", file=sys.stderr)
+                return 1
+        else:
+            app = App(model, presenter=a.presenter, code=code, **kwargs)
     except BadHost as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
     except PortInUse as e:
         print(f"error: {e}", file=sys.stderr)
         return 1
-    print(f"Explorer ({model.name}) serving at {app.url}", flush=True)
-    print(f"Exports are kept in {app.exports_dir}", flush=True)
-    print(f"Presenter code: {app.classroom.code}" + (" (or open the first tab on this machine: --presenter)"
-                                                      if a.presenter else ""), flush=True)
+    workers = f" by {a.workers} worker processes" if a.workers > 1 else ""
+    print(f"Explorer ({model.name}) serving at {app.url}{workers}", flush=True)
+    print(f"Exports are kept in {Path(a.exports).expanduser().resolve()}", flush=True)
+    print(f"Presenter code: {app.classroom.code if a.workers == 1 else app.code}"
+          + (" (or open the first tab on this machine: --presenter)" if a.presenter else ""), flush=True)
     try:
-        while True:
-            time.sleep(3600)
+        if a.workers > 1:
+            signal.signal(signal.SIGTERM, lambda *_: app.stop_soon())  # a room stops its workers first
+            app.watch()
+        else:
+            while True:
+                time.sleep(3600)
     except KeyboardInterrupt:
-        app.server.stop()
+        pass
+    finally:
+        if a.workers > 1:
+            app.stop()
+        else:
+            app.server.stop()
     return 0

@@ -154,6 +154,15 @@ class Classroom:
     def is_presenter(self, client) -> bool:
         return self._presenter is not None and self._presenter == client
 
+    @property
+    def presenter(self):
+        """The presenting tab's key (None: nobody presents)."""
+        return self._presenter
+
+    def members(self) -> list:
+        with self._lock:
+            return list(self._members)
+
     # ------------------------------------------------------------ following
     def follow(self, client) -> bool:
         """Mirror the presenter from now on; the latest view arrives at once. False for the presenter."""
@@ -208,6 +217,15 @@ class Classroom:
             if poll is not None and not any(p is poll for p in self._asked):
                 self._asked.append(poll)
             self._poll = poll
+        self._notify_all()
+        return True
+
+    def reveal(self, client) -> bool:
+        """The presenter reveals the open poll's answer (from the values at the posture it was asked at)."""
+        with self._lock:
+            if not self.is_presenter(client) or self._poll is None:
+                return False
+            self._poll.reveal()
         self._notify_all()
         return True
 

@@ -74,6 +74,14 @@ class Poll:
         self._reveal: Reveal | None = None
         self._lock = threading.Lock()
 
+    def __getstate__(self):  # a poll crosses to a classroom's worker processes without its lock
+        with self._lock:
+            return {k: v for k, v in self.__dict__.items() if k != "_lock"}
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)
+        self._lock = threading.Lock()
+
     def pick(self, client, muscle: str, label: str | None = None):
         """A student's pick (changing it before the reveal is allowed; after the reveal it is refused), under
         the anonymous `label` the student's tab chose."""

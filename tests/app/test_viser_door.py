@@ -177,3 +177,29 @@ def test_a_tabs_own_widgets_queue_no_echo_for_other_clients():
     check = client._websock_connection._incoming_handlers[_messages.GuiUpdateMessage][0]
     check(0, _messages.GuiUpdateMessage("u", {"value": 3.0}))
     assert seen == [(handle, {"value": 3.0})] and impl.sync_cb is None
+
+
+def test_share_port_lets_two_servers_listen_on_one_port():
+    """A room's workers: two viser servers on one port (SO_REUSEPORT), each answering (in a process of its own:
+    the patch stays in the process that made it)."""
+    import subprocess
+    import sys
+    import textwrap
+
+    from tests.support import ROOT
+
+    code = textwrap.dedent(f"""
+        import socket, viser
+        from explorer.app.viser_door import share_port
+        share_port()
+        a = viser.ViserServer(host="127.0.0.1", port={free_port()}, verbose=False)
+        b = viser.ViserServer(host="127.0.0.1", port=a.get_port(), verbose=False)
+        assert a.get_port() == b.get_port(), (a.get_port(), b.get_port())
+        for _ in range(8):
+            with socket.create_connection(("127.0.0.1", a.get_port()), timeout=5):
+                pass
+        a.stop(); b.stop()
+        print("shared", a.get_port())
+    """)
+    p = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0 and "shared" in p.stdout, p.stderr[-1500:]

@@ -43,3 +43,15 @@ def test_poll_picks_histogram_reveal(gait2354):
 def test_bad_answer_kind():
     with pytest.raises(InputError, match="answer 'best'"):
         Poll("q", "Support potential", ["a"], answer="best")
+
+
+def test_a_poll_crosses_processes_with_its_picks():
+    """A room's workers get the hub's poll pickled (its lock is not; a fresh one is made)."""
+    import pickle
+
+    p = Poll("Q?", "Support potential", ("a", "b"), values=[1.0, 2.0], muscles=["a", "b"])
+    p.pick(("w1", 3), "a", "label-3")
+    q = pickle.loads(pickle.dumps(p))
+    assert q.picks() == (("label-3", "a"),) and q.expected == "b"
+    q.pick(("w0", 1), "b")
+    assert q.reveal().right == 1 and p.revealed is None

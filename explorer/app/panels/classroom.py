@@ -140,11 +140,8 @@ class ClassroomPanel:
             raise ValueError("only the presenter asks the class")
 
     def _reveal(self):
-        poll = self.hub.poll
-        if poll is None or not self.hub.is_presenter(self.id):
+        if not self.hub.reveal(self.id):  # from the values at the posture it was asked at
             raise ValueError("no open question of yours to reveal")
-        poll.reveal()  # from the values at the posture it was asked at
-        self.hub.set_poll(self.id, poll)
 
     def _on_label(self):
         got = self.hub.set_label(self.id, self.label.value)
