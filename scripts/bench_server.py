@@ -239,6 +239,7 @@ async def run(a, url, pid):
     report["rss_connected"] = rss_mb(pid)
 
     t_start = time.perf_counter() + 0.5
+    print(f"{len(live)} tabs ready; moving for {a.duration:g} s", file=sys.stderr, flush=True)
     cpu0 = cpu_s(pid)
     texts0 = sum(t.texts for t in live)
     probes = [asyncio.create_task(_delayed(t_start + f * a.duration - time.perf_counter(), probe_new_tab, url,

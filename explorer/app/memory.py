@@ -7,7 +7,12 @@ matplotlib and viser loaded, 0.25 s of CPU holding the GIL: every tab's updates 
 a class of 100 holds 200,000 more). So memory is given back only once no tab is open (a tab closing
 while others stay leaves its cycles to Python's own collector), and `give_back` freezes what survives
 it (gc.freeze: the server's own modules and shared caches, which no later collection walks again;
-unfrozen and collected at the next `give_back`)."""
+unfrozen and collected at the next `give_back`).
+
+A room's worker, forked from the front process (app/workers.py), shares the front's pages until it writes
+them, and a collection that walks an object writes its header: after `keep_inherited_frozen()` what the front
+froze before the fork stays frozen for good (the modules, the grid, the meshes: kept for the server's life
+anyway), and `give_back` collects only what the worker made itself."""
 
 from __future__ import annotations
 
@@ -45,12 +50,24 @@ def limit_arenas(n: int = ARENAS, mmap_threshold: int = MMAP_THRESHOLD) -> bool:
     return bool(_LIBC.mallopt(M_ARENA_MAX, n)) and bool(_LIBC.mallopt(M_MMAP_THRESHOLD, mmap_threshold))
 
 
+_inherited_frozen = False
+
+
+def keep_inherited_frozen() -> None:
+    """In a forked worker: never unfreeze (nor walk) what the parent froze before the fork (see above)."""
+    global _inherited_frozen
+    _inherited_frozen = True
+
+
 def give_back() -> None:
-    """Collect unreachable objects (the frozen ones too), freeze the survivors, then return free heap pages
-    to the system."""
-    gc.unfreeze()
-    gc.collect()
-    gc.freeze()
+    """Collect unreachable objects (the frozen ones too, except in a worker that keeps its parent's frozen),
+    freeze the survivors, then return free heap pages to the system."""
+    if _inherited_frozen:
+        gc.collect()  # the permanent generation (the parent's) is not walked; the worker's own objects stay unfrozen
+    else:
+        gc.unfreeze()
+        gc.collect()
+        gc.freeze()
     if _LIBC is not None:
         _LIBC.malloc_trim(0)
 

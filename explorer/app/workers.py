@@ -124,7 +124,7 @@ def _share_before_fork(cache) -> None:
     upload readers' forkserver (`_adopt_readers`)."""
     import explorer
     import explorer.app.tab  # noqa: F401 - viser, the panels and the figures
-    from explorer.app import exporting, uploads  # noqa: F401 - (PIL)
+    from explorer.app import exporting, memory, uploads  # noqa: F401 - (PIL)
     from explorer.app.view_geometry import meshes_for
 
     cache.grid(explorer.Options())
@@ -132,6 +132,7 @@ def _share_before_fork(cache) -> None:
     meshes_for(cache, bodies)
     meshes_for(cache, bodies, moving=True)
     uploads.start_readers()
+    memory.give_back()  # collected and frozen: the workers never walk (and so never copy) these objects
 
 
 def _adopt_readers() -> None:
@@ -164,6 +165,9 @@ def _worker(k, conn, code, model, caches, app_kwargs, ready):
     signal.signal(signal.SIGTERM, lambda *_: stop.set())
     parent = os.getppid()
     _adopt_readers()
+    from explorer.app import memory
+
+    memory.keep_inherited_frozen()
     from explorer.app.server import App
     from explorer.teaching.classroom_link import RemoteClassroom
 
