@@ -53,3 +53,33 @@ def test_what_survives_a_give_back_is_frozen_and_tabs_open_skip_it(monkeypatch):
     later = memory.Later((0.0, 0.01), idle=lambda: next(idle))
     later.thread.join(10)
     assert calls == [1]  # only once no tab is open
+
+
+def _frozen_after_give_back(q):
+    import gc
+
+    from explorer.app import memory
+
+    before = gc.get_freeze_count()
+    memory.keep_inherited_frozen()
+    memory.give_back()
+    q.put((before, gc.get_freeze_count()))
+
+
+def test_a_forked_worker_keeps_what_its_parent_froze():
+    """A room's worker: give_back collects its own objects and never unfreezes the parent's (their pages stay
+    shared); without the call, give_back unfreezes, collects and freezes everything again."""
+    import gc
+    import multiprocessing
+
+    gc.freeze()
+    try:
+        ctx = multiprocessing.get_context("fork")
+        q = ctx.SimpleQueue()
+        p = ctx.Process(target=_frozen_after_give_back, args=(q,))
+        p.start()
+        before, after = q.get()
+        p.join(30)
+    finally:
+        gc.unfreeze()
+    assert before > 0 and after == before
