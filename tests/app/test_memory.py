@@ -55,15 +55,17 @@ def test_what_survives_a_give_back_is_frozen_and_tabs_open_skip_it(monkeypatch):
     assert calls == [1]  # only once no tab is open
 
 
-def _frozen_after_give_back(q):
+def _frozen_after_give_back(q, keep):
     import gc
 
     from explorer.app import memory
 
     before = gc.get_freeze_count()
-    memory.keep_inherited_frozen()
+    made = [[] for _ in range(1000)]  # the worker's own objects, alive
+    if keep:
+        memory.keep_inherited_frozen()
     memory.give_back()
-    q.put((before, gc.get_freeze_count()))
+    q.put((before, gc.get_freeze_count(), len(made)))
 
 
 def test_a_forked_worker_keeps_what_its_parent_froze():
@@ -75,11 +77,16 @@ def test_a_forked_worker_keeps_what_its_parent_froze():
     gc.freeze()
     try:
         ctx = multiprocessing.get_context("fork")
-        q = ctx.SimpleQueue()
-        p = ctx.Process(target=_frozen_after_give_back, args=(q,))
-        p.start()
-        before, after = q.get()
-        p.join(30)
+        got = {}
+        for keep in (True, False):
+            q = ctx.SimpleQueue()
+            p = ctx.Process(target=_frozen_after_give_back, args=(q, keep))
+            p.start()
+            got[keep] = q.get()
+            p.join(30)
     finally:
         gc.unfreeze()
-    assert before > 0 and after == before
+    before, after, _ = got[True]
+    assert before > 0 and after == before  # nothing unfrozen, nothing of the worker's frozen
+    before, after, _ = got[False]
+    assert after >= before + 1000  # the default: the survivors, the worker's own too, frozen again
