@@ -161,3 +161,39 @@ def test_bad_worker_counts_are_one_line_and_status_2(tmp_path):
         p = subprocess.run([sys.executable, str(ROOT / "launch.py"), "--workers", bad], cwd=tmp_path,
                            capture_output=True, text=True, timeout=60)
         assert p.returncode == 2 and p.stderr.count("\n") == 1 and "--workers" in p.stderr, p.stderr
+
+
+def test_an_upload_in_a_room_is_read_by_the_front_process_forkserver(room):
+    """Each worker reads uploads in children of the one forkserver the front process started (not one per
+    worker): a model uploaded in a tab on either worker loads."""
+    gait = (ROOT / "assets" / "osim" / "gait2354_simbody.osim").read_bytes()
+
+    async def go():
+        tabs = await room.tabs_on_both()
+        for c, w in ({w: (c, w) for c, w in tabs}).values():  # one tab on each worker
+            assert await c.wait(lambda c=c: "Upload .osim" in c.uploads, 30)
+            await c.upload("Upload .osim", f"mine-{w}.osim", gait)
+            assert await c.wait(lambda c=c: any("loaded" in n["title"].lower() for n in c.notifications), 60), \
+                (w, c.notifications)
+            assert not c.red_notifications, c.red_notifications
+        for c, _ in tabs:
+            await c.close()
+
+    run_isolated(go())
+    forkservers = [p for p in Path("/proc").iterdir() if p.name.isdigit() and b"forkserver" in _cmdline(p)]
+    assert len([p for p in forkservers if _ppid(p) == room.proc.pid]) == 1, "the front process's forkserver"
+    assert not [p for p in forkservers if _ppid(p) in room.workers()], "a worker started a forkserver of its own"
+
+
+def _cmdline(p: Path) -> bytes:
+    try:
+        return (p / "cmdline").read_bytes()
+    except OSError:
+        return b""
+
+
+def _ppid(p: Path) -> int:
+    try:
+        return int((p / "stat").read_text().rsplit(")", 1)[1].split()[1])
+    except (OSError, IndexError, ValueError):
+        return -1
