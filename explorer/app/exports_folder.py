@@ -81,7 +81,10 @@ def prune(folder: Path, max_files: int = MAX_FILES, max_bytes: int = MAX_BYTES, 
     files = []
     for e in os.scandir(folder):
         if e.is_file(follow_symlinks=False) and is_export(e.name):
-            st = e.stat(follow_symlinks=False)
+            try:
+                st = e.stat(follow_symlinks=False)
+            except FileNotFoundError:  # removed meanwhile by another of a room's workers
+                continue
             files.append((st.st_mtime, e.name, st.st_size))
     files.sort()
     count, total = len(files), sum(f[2] for f in files)
