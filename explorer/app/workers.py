@@ -127,8 +127,7 @@ def _share_before_fork(cache) -> None:
     from explorer.app import exporting, memory, uploads  # noqa: F401 - (PIL)
     from explorer.app.view_geometry import meshes_for
 
-    cache.grid(explorer.Options())
-    bodies = explorer.evaluate(cache.model, [[0.0, 90.0, -90.0, 0.0]]).bodies
+    bodies = cache.grid(explorer.Options()).result.bodies
     meshes_for(cache, bodies)
     meshes_for(cache, bodies, moving=True)
     uploads.start_readers()
