@@ -68,6 +68,35 @@ class _Member:
     delivered: int = field(default=0)
 
 
+def deliver(client, *calls) -> int:
+    """Each (callback, value) with a value, in order (a tab's status before its view); a failing callback is
+    logged, never raised: one tab's failure never stops the others. How many were delivered."""
+    n = 0
+    for fn, arg in calls:
+        if arg is None:
+            continue
+        try:
+            fn(arg)
+            n += 1
+        except Exception:  # noqa: BLE001
+            log.exception("classroom: delivering to %s failed", client)
+    return n
+
+
+def wait_drained(lock, mailboxes, timeout: float) -> bool:
+    """Wait (at most `timeout` s) until none of `mailboxes()` (each with a `draining` flag, read under `lock`)
+    is being drained."""
+    import time
+
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        with lock:
+            if not any(b.draining for b in mailboxes()):
+                return True
+        time.sleep(0.005)
+    return False
+
+
 def new_code() -> str:
     return "".join(secrets.choice(CODE_ALPHABET) for _ in range(CODE_LENGTH))
 
@@ -279,26 +308,11 @@ class Classroom:
                     return
                 if view is not None and not m.following:
                     view = None  # left while the view was on its way
-            for fn, arg in ((m.on_status, status), (m.on_view, view)):
-                if arg is None:
-                    continue
-                try:
-                    fn(arg)
-                    m.delivered += 1
-                except Exception:  # noqa: BLE001 - one tab's failure never stops the others
-                    log.exception("classroom: delivering to %s failed", client)
+            m.delivered += deliver(client, (m.on_status, status), (m.on_view, view))
 
     def flush(self, timeout: float = 5.0) -> bool:
         """Wait until every mailbox is empty (tests, shutdown)."""
-        import time
-
-        end = time.monotonic() + timeout
-        while time.monotonic() < end:
-            with self._lock:
-                if not any(m.draining for m in self._members.values()):
-                    return True
-            time.sleep(0.005)
-        return False
+        return wait_drained(self._lock, self._members.values, timeout)
 
     def close(self):
         if self._pool is not None:

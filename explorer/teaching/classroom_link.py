@@ -21,7 +21,7 @@ import socket
 import threading
 from concurrent.futures import Future, ThreadPoolExecutor
 
-from explorer.teaching.classroom import Classroom
+from explorer.teaching.classroom import Classroom, deliver, wait_drained
 
 log = logging.getLogger("explorer.teaching.classroom")
 
@@ -241,25 +241,11 @@ class RemoteClassroom:
                 if view is None and status is None:
                     box.draining = False
                     return
-            for fn, arg in ((box.on_status, status), (box.on_view, view)):
-                if arg is None:
-                    continue
-                try:
-                    fn(arg)
-                except Exception:  # noqa: BLE001 - one tab's failure never stops the others
-                    log.exception("classroom: delivering to %s failed", client)
+            deliver(client, (box.on_status, status), (box.on_view, view))
 
     def flush(self, timeout: float = 5.0) -> bool:
         """Wait until every mailbox of this worker is empty (tests, shutdown)."""
-        import time
-
-        end = time.monotonic() + timeout
-        while time.monotonic() < end:
-            with self._lock:
-                if not any(b.draining for b in self._boxes.values()):
-                    return True
-            time.sleep(0.005)
-        return False
+        return wait_drained(self._lock, self._boxes.values, timeout)
 
     def close(self):
         """Leave the hub: the pipe is shut down both ways (the reader waiting on it wakes; the hub sees its end)."""
