@@ -20,6 +20,29 @@ unset PYTHONDONTWRITEBYTECODE
 export PYTHONPYCACHEPREFIX="${PYTHONPYCACHEPREFIX:-${XDG_CACHE_HOME:-$HOME/.cache}/explorer/pycache}"
 # The two pytest workers fill the two cores: a BLAS pool of its own in each would only time-slice them.
 workers() { OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 MKL_NUM_THREADS=1 python -m pytest -q -n 2 --dist worksteal "$@"; }
+# The `serial` tests alone (marker expression $1, then pytest's arguments). With no arguments only the files that
+# hold one are collected (importing the other ~100 test modules to deselect them took ~5 s); a test is made serial
+# by `pytest.mark.serial` in its own file (pyproject.toml registers the marker).
+serial() {
+    local m=$1; shift
+    if [ $# -eq 0 ]; then set -- $(grep -rl --include='test_*.py' 'mark\.serial' tests | sort); fi
+    python -m pytest -q -m "$m" "$@"
+}
+# The package with its test extras, installed once per environment, checkout and pyproject.toml: a clean clone in a
+# fresh virtual environment (CI) installs it; a second run in the same one skips pip (~6 s) unless the explorer it
+# imports is no longer this checkout's.
+install() {
+    local stamp want here
+    here="$(pwd -P)"
+    stamp="${XDG_CACHE_HOME:-$HOME/.cache}/explorer/installed-$(python -c 'import sys; print(sys.prefix)' | sha256sum | cut -c1-16)"
+    want="$here $(sha256sum pyproject.toml | cut -c1-16)"
+    if [ "$(cat "$stamp" 2>/dev/null)" = "$want" ] && (cd / && python -I -c "import explorer, pathlib, sys
+sys.exit(pathlib.Path(explorer.__file__).resolve().parents[1] != pathlib.Path(sys.argv[1]))" "$here"); then
+        return 0
+    fi
+    python -m pip install -q --disable-pip-version-check -e ".[test]"
+    mkdir -p "$(dirname "$stamp")" && echo "$want" > "$stamp"
+}
 
 quick=0
 args=()
@@ -27,12 +50,12 @@ for a in "$@"; do
     if [ "$a" = "--quick" ]; then quick=1; else args+=("$a"); fi
 done
 if [ "$quick" = 1 ]; then
-    python -m pip install -q --disable-pip-version-check -e ".[test]"
+    install
     python -c "import explorer.dynamics.warm"  # compile (or load) the numba loops once, before the tests
     quick="not e2e and not opensim and not slow"
     status=0
     workers -m "$quick and not serial" ${args[@]+"${args[@]}"} || status=$?
-    python -m pytest -q -m "$quick and serial" ${args[@]+"${args[@]}"} || status=$?
+    serial "$quick and serial" ${args[@]+"${args[@]}"} || status=$?
     exit $status
 fi
 
@@ -41,8 +64,9 @@ if [ ! -x /usr/bin/chromium ]; then
     $SUDO apt-get update -qq
     DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq chromium >/dev/null
 fi
-python -m pip install -q --disable-pip-version-check -e ".[test]"
-python -m pip install -q --disable-pip-version-check "opensim>=4.6" \
+install
+python -c "import opensim, sys; sys.exit(tuple(map(int, opensim.__version__.split('.')[:2])) < (4, 6))" 2>/dev/null \
+    || python -m pip install -q --disable-pip-version-check "opensim>=4.6" \
     || echo "note: opensim could not be installed here; live OpenSim comparisons will be skipped"
 python -c "import explorer.dynamics.warm"  # compile (or load) the numba loops once, before the tests
 if [ ${#args[@]} -gt 0 ]; then
@@ -50,5 +74,5 @@ if [ ${#args[@]} -gt 0 ]; then
 fi
 status=0
 workers -m "not serial" || status=$?
-python -m pytest -q -m serial || status=$?
+serial serial || status=$?
 exit $status
