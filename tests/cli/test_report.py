@@ -44,6 +44,14 @@ def sts1_contributions(api):
     return mc, cr.summary(cr.rise_means(mc))
 
 
+@pytest.fixture(scope="module")
+def html_report(tmp_path_factory):
+    """`report SESSION --out report.html` run once: the two HTML tests below read the same page."""
+    out = tmp_path_factory.mktemp("html_report") / "report.html"
+    r = run("report", str(SESSION), "--out", str(out))
+    return r, out.read_text() if r.returncode == 0 else ""
+
+
 def test_report_pdf(tmp_path, api):
     s, per_trial = api
     out = tmp_path / "report.pdf"
@@ -56,12 +64,10 @@ def test_report_pdf(tmp_path, api):
     assert r.stdout.strip() == f"{out}: {pages} pages (the subject, 1 sit-to-stand trial, 1 with a contributions page)"
 
 
-def test_report_html_numbers_are_the_apis(tmp_path, api):
+def test_report_html_numbers_are_the_apis(html_report, api):
     s, per_trial = api
-    out = tmp_path / "report.html"
-    r = run("report", str(SESSION), "--out", str(out))
+    r, text = html_report
     assert r.returncode == 0, r.stderr
-    text = out.read_text()
     assert f"{s.model_file} ({s.model.name})" in text and "72.00 kg" in text and "1.78 m" in text
     assert "LaiUhlrich2022, 75.34 kg" in text
     reps, eff = per_trial["STS1.mot"]
@@ -77,13 +83,12 @@ def test_report_html_numbers_are_the_apis(tmp_path, api):
     assert np.isfinite(eff.feet).all()
 
 
-def test_report_html_contributions_are_the_apis(tmp_path, sts1_contributions):
+def test_report_html_contributions_are_the_apis(html_report, sts1_contributions):
     from explorer.trials import contribution_report as cr
 
     mc, summ = sts1_contributions
-    out = tmp_path / "report.html"
-    assert run("report", str(SESSION), "--out", str(out)).returncode == 0
-    text = out.read_text()
+    r, text = html_report
+    assert r.returncode == 0, r.stderr
     assert text.count("class='contributions'") == 1 and "id='STS1-contributions'" in text
     section = text[text.index("id='STS1-contributions'"):]
     assert "<td>squats1.mot</td><td>1346</td><td>100</td><td>no</td><td>0</td><td>none: not a sit-to-stand</td>" in text
