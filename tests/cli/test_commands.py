@@ -5,7 +5,6 @@ import subprocess
 import sys
 
 import numpy as np
-import pandas as pd
 import pytest
 
 import explorer
@@ -87,15 +86,6 @@ def test_malformed_model_file(tmp_path):
     f.write_text("<OpenSimDocument Version='40000'><Model>")
     r = run("evaluate", "--theta1", "0", "--theta2", "90", "--theta3", "-90", "--pelvis-tilt", "0", "--model", str(f))
     assert r.returncode == 2 and "broken.osim: not well-formed XML" in r.stderr
-
-
-def test_grid_csv(tmp_path):
-    out = tmp_path / "grid.csv"
-    r = run("grid", "--out", str(out))
-    assert r.returncode == 0, r.stderr
-    table = pd.read_csv(out)
-    assert len(table) == 9025 * 27 and table.posture.nunique() == 9025
-    assert {"support", "progression", "muscle", "foot_position", "opensim_lumbar"} <= set(table.columns)
 
 
 def test_evaluate_with_capacity_and_strength():

@@ -154,6 +154,8 @@ def test_grid_csv_streamed_in_chunks_equals_the_whole(tmp_path, grid_result):
     assert "9025 postures x 27 muscles = 243675 rows in" in r.stdout and "postures/s" in r.stdout
     assert r.stderr == ""  # no progress bar without a terminal
     streamed = pd.read_csv(tmp_path / "g.csv")
+    assert len(streamed) == 9025 * 27 and streamed.posture.nunique() == 9025
+    assert {"support", "progression", "muscle", "foot_position", "opensim_lumbar"} <= set(streamed.columns)
     whole = grid.long_table(grid_result)
     assert list(streamed.columns) == list(whole.columns)
     assert np.array_equal(streamed.posture, whole.posture) and (streamed.muscle == whole.muscle).all()
