@@ -10,7 +10,7 @@ import time
 import pytest
 
 from explorer.app.server import BadHost, PortInUse, _check_port
-from tests.support import ROOT
+from tests.support import ROOT, run_launch
 from tests.support.viser_ws import run_isolated
 
 
@@ -164,8 +164,7 @@ def test_launch_with_a_bad_session_exits_2_in_one_line(tmp_path):
     (tmp_path / "empty").mkdir()
     for args, says in ((["--session", str(tmp_path / "empty")], "no model (no OpenSimData/Model/*.osim)"),
                        (["--session", str(EXAMPLE_SESSION), "--model", "gait2354"], "no --model or --trial with it")):
-        p = subprocess.run([sys.executable, str(ROOT / "launch.py"), "--port", "1", *args], cwd=tmp_path,
-                           capture_output=True, text=True, timeout=120)
+        p = run_launch("--port", "1", *args, cwd=tmp_path)  # launch.py's main() in this process: refused before serving
         err = p.stderr.strip().splitlines()
         assert p.returncode == 2 and len(err) == 1 and err[0].startswith("error: --session") and says in err[0], p.stderr
 

@@ -126,3 +126,36 @@ def run_script(script, *args):
         sys.argv = argv
         os.chdir(here)
     return out.getvalue()
+
+
+def run_launch(*args, cwd=None):
+    """`python launch.py ARGS` for arguments it refuses before serving, run in this process: its main()
+    (explorer.cli.serve, prog "python launch.py"), stdout and stderr captured, the logging it sets up writing to
+    that stderr as in a process of its own and put back afterwards. tests/app/test_server.py starts real ones."""
+    import contextlib
+    import io
+    import logging
+    import os
+    import subprocess
+
+    from explorer.cli.serve import main
+
+    argv = [str(a) for a in args]
+    root, noisy = logging.getLogger(), ("websockets", "asyncio", "matplotlib", "PIL")
+    saved = root.handlers[:], root.level, {n: logging.getLogger(n).level for n in noisy}
+    out, err, here = io.StringIO(), io.StringIO(), os.getcwd()
+    try:
+        if cwd is not None:
+            os.chdir(cwd)
+        root.handlers = []  # main's logging.basicConfig adds its handler, on the captured stderr
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            try:
+                code = main(argv, prog="python launch.py")
+            except SystemExit as e:  # argparse's refusals
+                code = e.code
+    finally:
+        os.chdir(here)
+        root.handlers, root.level = saved[0], saved[1]
+        for n, level in saved[2].items():
+            logging.getLogger(n).setLevel(level)
+    return subprocess.CompletedProcess(["python", "launch.py", *argv], code, out.getvalue(), err.getvalue())

@@ -167,18 +167,13 @@ def test_yaml_is_not_executable(tmp_path):
 
 
 def test_launch_rejects_a_bad_lesson_with_one_line_and_status_2(tmp_path):
-    import os
-    import subprocess
-    import sys
-
-    from tests.support import ROOT
+    from tests.support import ROOT, run_launch  # launch.py's main() in this process (a refusal before serving)
 
     bad = tmp_path / "bad.yaml"
     bad.write_text(json.dumps(_bad(lambda d: d["steps"][0].update(muscle="biceps_r"))))
     for path, message in ((bad, "bad.yaml: steps[1]: muscle 'biceps_r' is not in this model"),
                           (tmp_path / "none.yaml", "none.yaml: cannot read")):
-        p = subprocess.run([sys.executable, str(ROOT / "launch.py"), "--lesson", str(path), "--port", "1"],
-                           capture_output=True, text=True, timeout=120, cwd=ROOT, env={**os.environ, "PYTHONPATH": str(ROOT)})
+        p = run_launch("--lesson", path, "--port", "1", cwd=ROOT)
         assert p.returncode == 2, p.stderr
         assert p.stderr.count("\n") == 1 and message in p.stderr and p.stderr.startswith("error: --lesson: ")
 
