@@ -88,8 +88,8 @@ def test_tabs_closed_during_setup_leave_no_tab(app):
 
     left, later, before = run_isolated(run())
     assert left == 0 and later == 0, f"{later} tabs left after 10 closed during setup"
-    time.sleep(1.0)
-    assert len(tab_threads()) <= len(before), f"threads before: {before}, after: {tab_threads()}"
+    after = quiet(tab_threads(), at_most=len(before))  # the closed tabs' threads ending (was a fixed 1 s wait)
+    assert len(after) <= len(before), f"threads before: {before}, after: {after}"
 
 
 @pytest.mark.slow
