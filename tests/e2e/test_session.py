@@ -17,8 +17,6 @@ from helpers import body, open_folder, wait_text
 
 from explorer.trials.session import EXAMPLE_SESSION
 
-pytestmark = pytest.mark.serial  # measures time or load: run alone (bash scripts/test.sh)
-
 OPEN_BUDGET_S = 5.0
 
 
@@ -65,6 +63,7 @@ def _three_trials_zip() -> bytes:
     return buf.getvalue()
 
 
+@pytest.mark.serial  # measures time: run alone (bash scripts/test.sh); the launch test above times nothing
 def test_a_session_zip_uploaded_in_the_model_folder_opens_within_five_seconds(page, tmp_path):
     """Timed from the file handed to the page to the trials listed, and to the first sit-to-stand shown with
     its figures. The 5 s budget is asserted on a machine not loaded by others (load average below its core
