@@ -99,11 +99,21 @@ def set_slider_number(thumb, value):
     box.press("Enter")
 
 
-def open_folder(page, name):
-    """Expand a collapsed folder of the side panel by its title (once: a second click would close it)."""
-    title = page.get_by_text(name, exact=True).first
+# A folder's title is followed by the Collapse of its content (aria-hidden while closed). A click has taken effect
+# once that flag flipped and the animation ended: open, Mantine drops the inline height it animates; closed, the
+# content is display: none.
+FOLDER_STATE = "t => { const c = t.nextElementSibling; return c ? c.getAttribute('aria-hidden') : null; }"
+FOLDER_SETTLED = """a => { const c = a[0].nextElementSibling; if (!c || c.getAttribute('aria-hidden') === a[1]) return false;
+    return a[1] === 'true' ? c.style.display !== 'none' && c.style.height === '' : c.style.display === 'none'; }"""
+
+
+def open_folder(page, name, timeout=10000):
+    """Expand a collapsed folder of the side panel by its title (once: a second click closes it again), then wait
+    until its animation is over (it was a fixed 400 ms)."""
+    title = page.get_by_text(name, exact=True).first.element_handle()
+    before = title.evaluate(FOLDER_STATE)
     title.click()
-    page.wait_for_timeout(400)
+    page.wait_for_function(FOLDER_SETTLED, arg=[title, before], timeout=timeout)
 
 
 def click_button(page, name):
