@@ -76,12 +76,13 @@ GIVE_BACK_AFTER_S = (1.0, 3.0, 10.0)
 
 
 class Later:
-    """give_back() after each of `delays` seconds (a daemon thread), until cancelled; only while `idle()`
-    (if given: no tab is open)."""
+    """give_back() (or `work()`) after each of `delays` seconds (a daemon thread), until cancelled; only while
+    `idle()` (if given: no tab is open)."""
 
-    def __init__(self, delays=(), idle=None):
+    def __init__(self, delays=(), idle=None, work=None):
         self._cancel = threading.Event()
         self._idle = idle
+        self._work = work
         self.thread = None
         if delays:
             self.thread = threading.Thread(target=self._run, args=(tuple(delays),), daemon=True, name="give-back")
@@ -93,7 +94,7 @@ class Later:
             if self._cancel.wait(max(0.0, t0 + d - time.monotonic())):
                 return
             if self._idle is None or self._idle():
-                give_back()
+                (self._work or give_back)()
 
     def cancel(self) -> None:
         self._cancel.set()

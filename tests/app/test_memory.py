@@ -5,7 +5,7 @@ import threading
 from explorer.app import memory
 
 
-def test_give_back_runs_after_each_delay_until_cancelled(monkeypatch):
+def test_give_back_runs_after_each_delay_until_cancelled():
     calls = []
     done = threading.Event()
 
@@ -14,13 +14,12 @@ def test_give_back_runs_after_each_delay_until_cancelled(monkeypatch):
         if len(calls) == 3:
             done.set()
 
-    monkeypatch.setattr(memory, "give_back", fake)
-    memory.Later((0.0, 0.01, 0.02))
+    memory.Later((0.0, 0.01, 0.02), work=fake)  # (not the module's give_back patched: other tests' Laters call it)
     assert done.wait(10)
     assert len(calls) == 3
 
     calls.clear()
-    later = memory.Later((0.2,))
+    later = memory.Later((0.2,), work=fake)
     later.cancel()  # cancelled before its delay: the thread ends at once, without giving back
     later.thread.join(10)
     assert not later.thread.is_alive() and calls == []
@@ -33,7 +32,7 @@ def test_arenas_and_mmap_threshold_are_set_where_glibc_is():
 
 
 
-def test_what_survives_a_give_back_is_frozen_and_tabs_open_skip_it(monkeypatch):
+def test_what_survives_a_give_back_is_frozen_and_tabs_open_skip_it():
     import gc
 
     try:
@@ -47,10 +46,9 @@ def test_what_survives_a_give_back_is_frozen_and_tabs_open_skip_it(monkeypatch):
         assert ref not in map(id, gc.get_objects())
     finally:
         gc.unfreeze()
-    calls = []
-    monkeypatch.setattr(memory, "give_back", lambda: calls.append(1))
+    calls = []  # (its own work: a Later another test's server left running calls the real give_back, not this)
     idle = iter((False, True))
-    later = memory.Later((0.0, 0.01), idle=lambda: next(idle))
+    later = memory.Later((0.0, 0.01), idle=lambda: next(idle), work=lambda: calls.append(1))
     later.thread.join(10)
     assert calls == [1]  # only once no tab is open
 
