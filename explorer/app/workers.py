@@ -41,8 +41,8 @@ class Room:
             raise ValueError(f"--workers {workers}: use 1 to {MAX_WORKERS}")
         _check_port(app_kwargs.get("host", "127.0.0.1"), app_kwargs.get("port", 8080))
         self.model, self.n, self.app_kwargs = model, int(workers), app_kwargs
-        self.hub = Classroom(code, presenter_from_loopback=presenter)
-        self.link = HubLink(self.hub)
+        self.classroom = Classroom(code, presenter_from_loopback=presenter)
+        self.link = HubLink(self.classroom)
         self.caches = Caches(model)
         _share_before_fork(self.caches.get(model))
         self._ctx = multiprocessing.get_context("fork")
@@ -56,15 +56,11 @@ class Room:
         for _ in range(self.n):
             self._wait_ready()
 
-    @property
-    def code(self) -> str:
-        return self.hub.code
-
     def _start(self, k: int):
         """Fork worker k; the front end of its pipe (for the hub's link)."""
         front, back = self._ctx.Pipe(duplex=True)
         p = self._ctx.Process(target=_worker, name=f"worker-{k}", daemon=False,
-                              args=(k, back, self.hub.code, self.model, self.caches, self.app_kwargs, self._ready))
+                              args=(k, back, self.classroom.code, self.model, self.caches, self.app_kwargs, self._ready))
         p.start()
         back.close()
         self._procs[k] = p
@@ -115,7 +111,7 @@ class Room:
             p.join(10)
             if p.is_alive():
                 p.kill()
-        self.hub.close()
+        self.classroom.close()
 
 
 def _share_before_fork(cache) -> None:

@@ -180,7 +180,7 @@ def main(argv=None, prog: str = "explorer serve") -> int:
     workers = f" by {a.workers} worker processes" if a.workers > 1 else ""
     print(f"Explorer ({model.name}) serving at {app.url}{workers}", flush=True)
     print(f"Exports are kept in {Path(a.exports).expanduser().resolve()}", flush=True)
-    print(f"Presenter code: {app.classroom.code if a.workers == 1 else app.code}"
+    print(f"Presenter code: {app.classroom.code}"
           + (" (or open the first tab on this machine: --presenter)" if a.presenter else ""), flush=True)
     try:
         if a.workers > 1:
@@ -192,8 +192,5 @@ def main(argv=None, prog: str = "explorer serve") -> int:
     except KeyboardInterrupt:
         pass
     finally:
-        if a.workers > 1:
-            app.stop()
-        else:
-            app.server.stop()
+        app.stop()
     return 0

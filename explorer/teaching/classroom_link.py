@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import logging
 import os
-import pickle
 import socket
 import threading
 from concurrent.futures import Future, ThreadPoolExecutor
@@ -69,11 +68,11 @@ class HubLink:
                 log.exception("classroom link: unreadable message from worker %d", worker)
                 continue
             answer = self._call(worker, req, name, args)
-            try:
-                pickle.dumps(answer)
-            except Exception as e:  # noqa: BLE001 - e.g. an exception that cannot cross: its text does
-                answer = ("err", req, RuntimeError(f"{name}: {str(e) or type(e).__name__}"))
-            self._send(worker, answer)
+            try:  # (pickled whole before a byte is written: an answer that cannot cross leaves the pipe as it was)
+                self._send(worker, answer)
+            except Exception as e:  # noqa: BLE001 - e.g. an exception that cannot be pickled: its text crosses
+                what = answer[2] if answer[0] == "err" else e
+                self._send(worker, ("err", req, RuntimeError(f"{name}: {str(what) or type(what).__name__}")))
         self.detach(worker)
 
     def _call(self, worker, req, name, args):

@@ -117,3 +117,18 @@ def test_only_the_classroom_calls_cross(room):
     with pytest.raises(AttributeError):
         w0.close_everything  # noqa: B018 - not a call of the classroom
     assert link._call(0, 1, "__init__", (0,)) == ("err", 1, "classroom: no call '__init__'")
+
+
+def test_an_answer_that_cannot_cross_comes_back_as_its_text(room, monkeypatch):
+    import threading
+
+    hub, link, (w0, _) = room
+    Tab(w0, 0)
+
+    def pick(client, muscle):
+        raise RuntimeError("no pick", threading.Lock())  # a lock does not pickle
+
+    monkeypatch.setattr(hub, "pick", pick)
+    with pytest.raises(RuntimeError, match="pick: .*no pick"):
+        w0.pick(0, "soleus_r")
+    assert w0.claim(0, "ABC234")  # the pipe still serves the next call
