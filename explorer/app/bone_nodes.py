@@ -1,17 +1,25 @@
 """The bone meshes of one tab's 3D view (owned by its Scene; they compute nothing): the full display set,
 and a lighter one drawn instead while the posture keeps moving (a slider dragged, a trial played), which
 `settle` swaps back once it rests. Software WebGL pays per triangle drawn, and the bones are most of a
-frame's triangles (app/view_geometry: MOVING_KEEP)."""
+frame's triangles (app/view_geometry: MOVING_KEEP).
+
+The bodies are a tree of frames as the model's joints join them (`/bones/pelvis/femur_r/tibia_r/...`), each
+frame holding its body's two meshes: a frame is placed relative to its parent, so a posture change sends
+only the joints that moved (a slider moves one or two joints: 2-6 messages, not two per body), and both
+sets share one placement (`settle` only swaps which set is shown). Without a tree every body is a root."""
 
 from __future__ import annotations
 
 import numpy as np
 import viser.transforms as tf
 
+from explorer.app.viser_door import send
+
 BONE_COLOR = (226, 214, 190)
 # One see-through layer: front faces only (a double-sided transparent mesh is drawn in two passes, back
 # faces then front, and software WebGL pays per triangle drawn), as opaque as the two layers of 0.55 were.
 BONE_OPACITY = 0.7
+ROOT = "/bones"
 
 
 def wxyz_of(r) -> np.ndarray:
@@ -31,31 +39,81 @@ def wxyz_of(r) -> np.ndarray:
     return q
 
 
+def relative_transforms(world: np.ndarray, parent: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(B, 4, 4) body-to-world transforms and (B,) parent index (-1: a root) -> each body's rotation (B, 3, 3)
+    and position (B, 3) in its parent's frame (a root's: in the world)."""
+    r, p = world[:, :3, :3], world[:, :3, 3]
+    has = parent >= 0
+    rp = np.where(has[:, None, None], r[parent], np.eye(3))
+    pp = np.where(has[:, None], p[parent], 0.0)
+    rt = np.swapaxes(rp, 1, 2)
+    return rt @ r, np.einsum("bij,bj->bi", rt, p - pp)
+
+
+MAX_DEPTH = 16  # frames nested at most this deep (a body deeper in a long chain is placed as a root)
+
+
+def frame_tree(bodies, parents: dict | None) -> tuple[dict, dict]:
+    """({body: its frame's scene name}, {body: the parent body its frame hangs from, or None}): each body's
+    frame under its parent's (`parents`: {body: parent body}); a parent outside `bodies`, none, or a chain
+    deeper than MAX_DEPTH makes a root."""
+    parents, names, up = parents or {}, {}, {}
+    for b in bodies:
+        chain = [b]
+        while chain[-1] not in names:  # walk up to a named frame or a root
+            p = parents.get(chain[-1])
+            if p not in bodies or p in chain or len(chain) > len(bodies):
+                break
+            chain.append(p)
+        for c in reversed(chain):
+            if c in names:
+                continue
+            p = parents.get(c)
+            if p in names and names[p].count("/") <= MAX_DEPTH:
+                names[c], up[c] = f"{names[p]}/{c}", p
+            else:
+                names[c], up[c] = f"{ROOT}/{c}", None
+    return names, up
+
+
 class BoneNodes:
     def __init__(self, client, set_prop):
-        """set_prop(handle, prop, value): the scene's change-only property update."""
+        """set_prop(handle, prop, value): the scene's change-only property update (the frames' placements are
+        compared all at once here)."""
         self.client, self._set = client, set_prop
+        self.frames: dict = {}  # body -> frame node, placed relative to its parent's frame
         self.full: dict = {}  # body -> mesh node, the display meshes
         self.light: dict = {}  # body -> mesh node, the lighter meshes drawn while moving
         self.on = True  # bones shown at all ("Bone meshes")
         self.moving = False
         self._pose = None  # (bodies, (B, 4, 4) transforms) last shown
+        self._up: dict = {}  # body -> the parent body its frame hangs from (None: a root)
+        self._parent = None  # (bodies in the order posed, (B,) index of each one's parent frame, -1: a root)
+        self._placed: dict = {}  # body -> (7,) wxyz and position last sent for its frame
 
     def ids(self) -> set:
-        return {id(h) for h in (*self.full.values(), *self.light.values())}
+        return {id(h) for h in (*self.frames.values(), *self.full.values(), *self.light.values())}
 
-    def build(self, meshes: dict, moving_meshes: dict | None):
-        """(Re)create both sets: {body: (vertices, faces) or None}; no lighter set without `moving_meshes`."""
-        for h in (*self.full.values(), *self.light.values()):
+    def build(self, meshes: dict, moving_meshes: dict | None, parents: dict | None = None):
+        """(Re)create the frames and both sets: {body: (vertices, faces) or None}; no lighter set without
+        `moving_meshes`; `parents`: {body: parent body} (None: every body a root)."""
+        for h in (*self.full.values(), *self.light.values(), *reversed(self.frames.values())):
             h.remove()
-        self.full = self._nodes("/bones", meshes, self.on)
-        self.light = self._nodes("/bones_moving", moving_meshes or {}, False)
+        bodies = tuple(meshes)
+        names, self._up = frame_tree(bodies, parents)
+        self.frames = {b: self.client.scene.add_frame(names[b], show_axes=False)
+                       for b in sorted(bodies, key=lambda b: names[b].count("/"))}  # parents first
+        self.full = self._meshes(names, "mesh", meshes, self.on)
+        self.light = self._meshes(names, "mesh_moving", moving_meshes or {}, False)
+        self._parent = (bodies, self._parent_index(bodies))
+        self._placed = {}
         self.moving, self._pose = False, None
 
-    def _nodes(self, root, meshes, visible):
+    def _meshes(self, names, leaf, meshes, visible):
         return {b: self.client.scene.add_mesh_simple(
-            f"{root}/{b}", m[0], m[1], color=BONE_COLOR, opacity=BONE_OPACITY, flat_shading=False, side="front",
-            cast_shadow=False, receive_shadow=False, visible=visible) for b, m in meshes.items() if m is not None}
+            f"{names[b]}/{leaf}", m[0], m[1], color=BONE_COLOR, opacity=BONE_OPACITY, flat_shading=False,
+            side="front", cast_shadow=False, receive_shadow=False, visible=visible)
+            for b, m in meshes.items() if m is not None and b in names}
 
     def set_opaque(self, on: bool):
         for h in (*self.full.values(), *self.light.values()):
@@ -74,30 +132,51 @@ class BoneNodes:
             self._set(h, "visible", self.on and light)
 
     def pose(self, bodies, transforms):
-        """Place the set in use at (B, 4, 4) body transforms; a changed posture switches to the lighter set."""
-        pose = (tuple(bodies), np.array(transforms, float))
-        if self.light and not self.moving and self._pose is not None and (
-                pose[0] != self._pose[0] or pose[1].shape != self._pose[1].shape
-                or float(np.abs(pose[1] - self._pose[1]).max()) > 1e-9):
+        """Place the frames at (B, 4, 4) body transforms; a changed posture switches to the lighter set."""
+        bodies = tuple(bodies)
+        moved = self._place(bodies, np.asarray(transforms, float))
+        if moved and self.light and not self.moving and self._pose is not None:
             self.moving = True
             self._show_set()
-        self._pose = pose
-        self._place(self.light if self.moving else self.full, pose)
+        self._pose = bodies
 
     def settle(self):
-        """The full set again, at the last posture shown."""
+        """The full set again (at the last posture shown: both sets hang from the same frames)."""
         if not self.moving:
             return
         self.moving = False
-        if self._pose is not None:
-            self._place(self.full, self._pose)
         self._show_set()
 
-    def _place(self, nodes, pose):
-        bodies, x = pose
-        wxyz = wxyz_of(x[:, :3, :3])  # every body at once
-        for bi, b in enumerate(bodies):
-            h = nodes.get(b)
-            if h is not None:
-                self._set(h, "wxyz", wxyz[bi])
-                self._set(h, "position", x[bi, :3, 3])
+    def _place(self, bodies, x) -> bool:
+        """Send the frames whose placement changed (all compared at once); True if any did."""
+        if self._parent is None or bodies != self._parent[0]:  # other bodies than the frames': those it can place
+            at = {b: i for i, b in enumerate(bodies)}
+            keep = [b for b in self.frames if all(a in at for a in self._ancestors(b))]
+            x, bodies = x[[at[b] for b in keep]], tuple(keep)
+            self._parent = (bodies, self._parent_index(bodies))
+        r, p = relative_transforms(x, self._parent[1])
+        local = np.concatenate([wxyz_of(r), p], axis=1)  # (B, 7), every body at once
+        last = np.array([self._placed.get(b, np.full(7, np.nan)) for b in bodies]).reshape(-1, 7)
+        # rounding noise (1e-16) from re-evaluating the same joint is no change worth a message
+        same = np.abs(local - last) <= 1e-9
+        turned, moved = ~same[:, :4].all(axis=1), ~same[:, 4:].all(axis=1)
+        for bi in np.flatnonzero(turned | moved):
+            b = bodies[bi]
+            h = self.frames.get(b)
+            if h is None:
+                continue
+            if turned[bi]:
+                send(h, "wxyz", local[bi, :4])
+            if moved[bi]:
+                send(h, "position", local[bi, 4:])
+            self._placed[b] = np.where(same[bi], last[bi], local[bi])  # what the browser now has
+        return bool((turned | moved).any())
+
+    def _ancestors(self, b):
+        while b is not None:
+            yield b
+            b = self._up.get(b)
+
+    def _parent_index(self, bodies) -> np.ndarray:
+        at = {b: i for i, b in enumerate(bodies)}
+        return np.array([at.get(self._up.get(b), -1) for b in bodies], np.int64).reshape(-1)

@@ -23,7 +23,7 @@ import viser
 from explorer.app.bone_nodes import BoneNodes
 from explorer.app.camera import CameraFraming
 from explorer.app.joint_arcs import SEGMENTS as _ARC_SEGMENTS
-from explorer.app.view_geometry import PLANE_Z, nearest_segment, sagittal_muscles, unit_sphere
+from explorer.app.view_geometry import PLANE_Z, arrow_strokes, nearest_segment, sagittal_muscles, unit_sphere
 from explorer.app.viser_door import send
 from explorer.figures.colors import srgb_to_linear, to_rgb
 
@@ -53,7 +53,8 @@ LINK_COLORS = np.repeat(srgb_to_linear([LINK_COLOR] * 4 + [ARROW_COLOR] * 3 + [(
 
 
 class Scene:
-    def __init__(self, client: viser.ClientHandle, meshes: dict, muscle_segments: int, moving_meshes: dict | None = None):
+    def __init__(self, client: viser.ClientHandle, meshes: dict, muscle_segments: int, moving_meshes: dict | None = None,
+                 parents: dict | None = None):
         self.client = client
         # one of: a view shown, the scene rebuilt for another model, the bones settled, a checkbox applied, an
         # export's line widths (every caller that touches the nodes holds it: they come from several threads)
@@ -64,7 +65,7 @@ class Scene:
         self._widths: dict = {}  # line node name -> (handle, WIDTHS kind or None)
         self.thick = 1.0
         self._bones = BoneNodes(client, self._set)
-        self.set_meshes(meshes, moving_meshes)
+        self.set_meshes(meshes, moving_meshes, parents)
         z = np.zeros((1, 2, 3), np.float32)
         self.links = self._lines("/model/links", np.concatenate([np.zeros((7, 2, 3), np.float32), FLOOR]),
                                  LINK_COLORS, "links")
@@ -167,18 +168,20 @@ class Scene:
             return None
         return names[int(owner[hit[0]])]
 
-    def set_model(self, meshes: dict, muscle_segments: int, moving_meshes: dict | None = None):
+    def set_model(self, meshes: dict, muscle_segments: int, moving_meshes: dict | None = None,
+                  parents: dict | None = None):
         """Another model: its bones and its muscle buffer."""
         with self.lock:
-            self.set_meshes(meshes, moving_meshes)
+            self.set_meshes(meshes, moving_meshes, parents)
             self._make_muscles(muscle_segments)
 
     # ------------------------------------------------------------ bones
-    def set_meshes(self, meshes: dict, moving_meshes: dict | None = None):
-        """(Re)create the bone meshes (app/bone_nodes.py)."""
+    def set_meshes(self, meshes: dict, moving_meshes: dict | None = None, parents: dict | None = None):
+        """(Re)create the bone meshes, on frames joined as `parents` ({body: parent body}) joins the bodies
+        (app/bone_nodes.py)."""
         with self.lock:
             self._sent = {k: v for k, v in self._sent.items() if k[0] not in self._bones.ids()}
-            self._bones.build(meshes, moving_meshes)
+            self._bones.build(meshes, moving_meshes, parents)
 
     @property
     def bones(self) -> dict:
@@ -266,21 +269,11 @@ class Scene:
         self._set(self.label, "text", selected)
 
     def _arrow(self, res, com, selected, limit, on):
-        """The arrow's three strokes (3, 2, 3); hidden: collapsed to a point inside the COM marker."""
-        v = None
-        if on and selected in res.muscles:
-            m = res.muscles.index(selected)
-            v = np.array([res.progression[0, m], res.support[0, m]])
-        n = np.linalg.norm(v) if v is not None else 0.0
-        if not n > 0:
-            return np.broadcast_to(com, (3, 2, 3))
-        d = v / n * min(0.4, 0.4 * n / max(limit, 1e-12))
-        tip = com[:2] + d
-        u = d / (np.linalg.norm(d) + 1e-12)
-        w = np.array([-u[1], u[0]])
-        hs = 0.04
-        pts = [(com[:2], tip), (tip, tip - hs * u + hs * 0.5 * w), (tip, tip - hs * u - hs * 0.5 * w)]
-        return np.array([[[*a, com[2]], [*b, com[2]]] for a, b in pts], np.float32)
+        """The selected muscle's COM-acceleration arrow, three strokes (3, 2, 3) (view_geometry.arrow_strokes)."""
+        if not (on and selected in res.muscles):
+            return arrow_strokes(com, 0.0, 0.0, limit)
+        m = res.muscles.index(selected)
+        return arrow_strokes(com, float(res.progression[0, m]), float(res.support[0, m]), limit)
 
     def show_polygon(self, segments, gravity, label_at, text):
         """The capacity polygon: (V, 2, 3) segments, gravity arrow (3, 2, 3) and label; None hides them."""

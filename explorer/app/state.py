@@ -12,6 +12,7 @@ one computation per tab at a time on the server's shared pool, no lock held whil
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import threading
 import time
@@ -68,8 +69,8 @@ def thread_runner(fn):
 
 class TabState(TeachingMixin, SessionMixin):
     def __init__(self, caches, model, run=thread_runner, timing: list | None = None, report=None,
-                 load_grid=True):
-        self.caches = caches
+                 load_grid=True, batch=contextlib.nullcontext):
+        self.caches, self.batch = caches, batch  # batch(): what the listeners of a view send, sent as one
         self.cache = caches.get(model)
         self.timing = timing if timing is not None else []
         self.report = report or (lambda what, e: log.error("%s failed: %s", what, e))
@@ -83,10 +84,8 @@ class TabState(TeachingMixin, SessionMixin):
         self.strength: dict | None = None
         self.sum_groups, self.presentation = False, False
         self.heat_axes = ("theta1", "theta3")  # the heatmap's x and y grid axes
-        self.trial, self.frame = None, 0
-        self.grid = None
-        self.closed, self._scheduled = False, False
-        self._done, self._res = None, None
+        self.trial, self.frame, self.grid = None, 0, None
+        self.closed, self._scheduled, self._done, self._res = False, False, None, None
         self._trial_res = (None, None)
         self.contributions = TrialContributions(self)  # what each muscle did along the trial, once computed
         self.muscles = list(self._evaluate(self.cache, self.options, self.theta0, self.posture).muscles)
@@ -103,11 +102,12 @@ class TabState(TeachingMixin, SessionMixin):
         self._listeners[event].append(fn)
 
     def _notify(self, event, *args):
-        for fn in list(self._listeners[event]):
-            try:
-                fn(*args)
-            except Exception as e:  # noqa: BLE001 - one listener's failure is reported, the others still run
-                self.report(f"Showing {event}", e)
+        with self.batch() if event == "view" else contextlib.nullcontext():
+            for fn in list(self._listeners[event]):
+                try:
+                    fn(*args)
+                except Exception as e:  # noqa: BLE001 - one listener's failure is reported, the others still run
+                    self.report(f"Showing {event}", e)
 
     @property
     def model(self):

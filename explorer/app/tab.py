@@ -32,7 +32,7 @@ from explorer.app.panels.view3d import ViewPanel
 from explorer.app.panels.whatif import WhatIfPanel
 from explorer.app.scene import Scene
 from explorer.app.state import TabState
-from explorer.app.view_geometry import FRAME_POSTURES, body_box, meshes_for, sagittal_muscles
+from explorer.app.view_geometry import FRAME_POSTURES, body_box, body_parents, meshes_for, sagittal_muscles
 
 log = logging.getLogger("explorer.app")
 TITLE = "**Sit-to-stand IAA explorer** \u2014 4-link model (Schloemer & Siston)"
@@ -51,12 +51,12 @@ class Tab:
         client.scene.configure_default_lights(True, cast_shadow=False)  # shadows: most of a software-GL frame
         client.scene.configure_environment_map(None)
         browser.install(client)
-        self.state = s = TabState(caches, model, run=run, timing=timing, report=self.report)
+        self.state = s = TabState(caches, model, run=run, timing=timing, report=self.report, batch=client.atomic)
         if session is not None:  # --session: the panels list its trials and name its model
             s.load_session(session)
         res = s.view.result
         self.scene = Scene(client, meshes_for(s.cache, res.bodies), len(sagittal_muscles(res)[0]),
-                           meshes_for(s.cache, res.bodies, moving=True))
+                           meshes_for(s.cache, res.bodies, moving=True), body_parents(res))
         s.subscribe("model", self._on_model)  # the camera framing (the 3D view panel rebuilds the scene)
         s.subscribe("view", lambda _: BUDGET.moving(id(s)))  # the redraw budget paces while many tabs move
         gui = client.gui

@@ -3,6 +3,9 @@ the bodies occupy (for the camera), and the camera that frames it. No viser here
 
 from __future__ import annotations
 
+import functools
+import math
+
 import numpy as np
 
 from explorer.figures import muscle_paths
@@ -122,6 +125,12 @@ def meshes_for(cache, bodies, moving: bool = False) -> dict:
     return {b: light[b] for b in bodies}
 
 
+def body_parents(res) -> dict:
+    """{body: its parent body} as the model's joints join the evaluated bodies (the ground's children: None)."""
+    sk = res.compiled.skeleton
+    return {b: (sk.bodies[p] if p >= 0 else None) for b, p in zip(sk.bodies, sk.parent_index)}
+
+
 def sagittal_muscles(res, i=0):
     """(S, 2, 3) segments of every muscle path at posture i as drawn (`muscle_paths.drawn_paths`: with a
     wrapping model's tangent points) with a fixed count per model: an inactive (conditional) path
@@ -129,11 +138,47 @@ def sagittal_muscles(res, i=0):
     disappearing (the line buffer keeps its length); and (S,) the muscle index of each segment.
     Every muscle at once (no loop over muscles: this runs on every posture update of every tab)."""
     points, start = muscle_paths.drawn_paths(res)
-    pts = points[i].astype(np.float32)
-    start = np.asarray(start, int)
-    muscle = np.repeat(np.arange(len(start)), np.diff(np.append(start, pts.shape[0])))  # of each point
+    pairs, owner = _segment_pairs(np.asarray(start, np.int64).tobytes(), points.shape[1])
+    return points[i].astype(np.float32)[pairs], owner
+
+
+@functools.lru_cache(maxsize=64)
+def _segment_pairs(start: bytes, n_points: int) -> tuple[np.ndarray, np.ndarray]:
+    """(S, 2) point indices of each drawn segment and (S,) its muscle, for muscles starting at `start`
+    ((M,) int64 bytes) in a path of `n_points`: fixed per model, found once (read-only arrays)."""
+    start = np.frombuffer(start, np.int64)
+    muscle = np.repeat(np.arange(len(start)), np.diff(np.append(start, n_points)))  # of each point
     seg = np.flatnonzero(muscle[:-1] == muscle[1:])  # segment (j, j + 1) inside one muscle
-    return np.stack([pts[seg], pts[seg + 1]], axis=1), muscle[seg]
+    pairs, owner = np.stack([seg, seg + 1], axis=1), muscle[seg]
+    pairs.flags.writeable = owner.flags.writeable = False
+    return pairs, owner
+
+
+ARROW_M = 0.4  # m: the arrow of a COM acceleration at the colour scale's limit (and the longest one)
+ARROW_HEAD_M = 0.04
+
+
+def arrow_strokes(com, ax: float, ay: float, limit: float) -> np.ndarray:
+    """(3, 2, 3) float32 the shaft and the two head strokes of the arrow of a COM acceleration (ax, ay) per
+    newton drawn from `com` (x, y, z; m), ARROW_M long at `limit` and never longer; a zero (or non-finite)
+    acceleration collapses to a point inside the COM marker. Two-vector arithmetic in Python floats: a numpy
+    call per step costs more than the step, on every posture update of every tab."""
+    out = np.empty((3, 2, 3), np.float32)
+    out[:] = com
+    n = math.hypot(ax, ay)
+    if not (n > 0 and math.isfinite(n)):
+        return out
+    scale = min(ARROW_M, ARROW_M * n / max(limit, 1e-12)) / n
+    dx, dy = ax * scale, ay * scale
+    d = math.hypot(dx, dy) + 1e-12
+    ux, uy = dx / d, dy / d
+    tx, ty = float(com[0]) + dx, float(com[1]) + dy
+    h = ARROW_HEAD_M
+    out[0, 1, :2] = tx, ty  # the shaft, then the two strokes of the head
+    out[1:, 0, :2] = tx, ty
+    out[1, 1, :2] = tx - h * ux - h * 0.5 * uy, ty - h * uy + h * 0.5 * ux
+    out[2, 1, :2] = tx - h * ux + h * 0.5 * uy, ty - h * uy - h * 0.5 * ux
+    return out
 
 
 def nearest_segment(segs, origin, direction):

@@ -22,9 +22,10 @@ def symmetric_limit(values: np.ndarray, percentile: float = 98.0) -> float:
 
 def to_rgb(values: np.ndarray, limit: float) -> np.ndarray:
     """(...,) values -> (..., 3) uint8 on the diverging map over [-limit, limit]."""
-    t = np.clip((np.asarray(values, dtype=float) / limit + 1.0) * 0.5, 0.0, 1.0)
-    idx = np.nan_to_num(t * 255, nan=127.5).round().astype(int)
-    return _LUT[idx]
+    with np.errstate(invalid="ignore", over="ignore"):
+        v = np.asarray(values, dtype=float) * (127.5 / limit) + 127.5  # [-limit, limit] -> [0, 255]
+    v = np.clip(np.where(v == v, v, 127.5), 0.0, 255.0)  # NaN: the middle (white)
+    return _LUT[np.rint(v).astype(np.intp)]
 
 
 def srgb_to_linear(rgb) -> np.ndarray:

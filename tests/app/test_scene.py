@@ -1,12 +1,13 @@
 """The tab's scene with a fake viser client: what it sends, and that muscle colours cannot vanish."""
 
 import numpy as np
+import viser.transforms as vtf
 
 import explorer
 from explorer.app.cache import Caches
 from explorer.app.scene import Scene
 from explorer.app.state import TabState
-from explorer.app.view_geometry import meshes_for, sagittal_muscles
+from explorer.app.view_geometry import body_parents, meshes_for, sagittal_muscles
 from explorer.figures import muscle_paths
 
 
@@ -57,6 +58,9 @@ class FakeScene:
     def add_batched_meshes_simple(self, name, vertices, faces, batched_wxyzs, batched_positions, **k):
         return self._add("batched", name, batched_positions=np.asarray(batched_positions), **k)
 
+    def add_frame(self, name, show_axes=True, wxyz=(1.0, 0.0, 0.0, 0.0), position=(0.0, 0.0, 0.0)):
+        return self._add("frame", name, show_axes=show_axes, wxyz=np.asarray(wxyz, float), position=np.asarray(position, float))
+
     def add_label(self, name, text, position, visible=True):
         return self._add("label", name, text=text, position=position, visible=visible)
 
@@ -78,8 +82,28 @@ def setup(model):
     st = TabState(Caches(model), model, run=lambda fn: fn(), load_grid=False)
     client = FakeClient()
     res = st.view.result
-    sc = Scene(client, meshes_for(st.cache, res.bodies), len(sagittal_muscles(res)[0]))
+    sc = Scene(client, meshes_for(st.cache, res.bodies), len(sagittal_muscles(res)[0]), parents=body_parents(res))
     return st, client, sc
+
+
+def world_pose(nodes, name):
+    """(4, 4) a node's pose in the world, composed down its scene path as the browser composes it (a path
+    prefix that is no node contributes nothing)."""
+    x = np.eye(4)
+    parts = name.strip("/").split("/")
+    for k in range(1, len(parts) + 1):
+        n = nodes.get("/" + "/".join(parts[:k]))
+        if n is not None and hasattr(n, "wxyz"):
+            t = np.eye(4)
+            t[:3, :3] = vtf.SO3(np.asarray(n.wxyz, float)).as_matrix()
+            t[:3, 3] = n.position
+            x = x @ t
+    return x
+
+
+def bone_meshes(nodes, leaf="mesh"):
+    """{body: (scene name, mesh node)} of one bone set ("mesh": the full one, "mesh_moving": the lighter)."""
+    return {n.split("/")[-2]: (n, v) for n, v in nodes.items() if n.startswith("/bones/") and n.endswith("/" + leaf)}
 
 
 def test_muscle_lines_are_per_vertex_coloured_from_creation_and_keep_their_length(gait2354):
@@ -123,8 +147,47 @@ def test_only_changed_properties_are_sent(gait2354):
     st.set_posture([0, 90, -90, -10])  # pelvic tilt: the shank and thigh do not move
     sc.show(st.view)
     sent = {(n, k) for n, k, _ in client.log}
-    assert ("/bones/tibia_r", "position") not in sent and ("/bones/pelvis", "wxyz") in sent
-    assert ("/muscles/all", "points") in sent
+    assert ("/bones/pelvis", "wxyz") in sent and ("/muscles/all", "points") in sent
+    below_knee = {n for n, _ in sent if "/tibia_r" in n}  # the shank and foot frames hang from the thigh's: unmoved
+    assert not below_knee, below_knee
+
+
+def test_bone_frames_place_every_body_where_the_model_puts_it_and_send_only_the_joints_that_moved(gait2354):
+    """The bones hang from a tree of frames, one per body, each placed relative to its parent's: composed
+    as the browser composes them, every body is at its body transform; a slider moves few frames."""
+    st, client, sc = setup(gait2354)
+    st.subscribe("view", lambda v: sc.show(v))
+    sc.show(st.view)
+    nodes = client.scene.nodes
+    assert nodes["/bones/pelvis/femur_r/tibia_r"].kind == "frame"
+    for post in ([0, 90, -90, 0], [-40, 75, -150, 10], [0, 100, -60, -30], [-20, 90, -110, -15]):
+        st.set_posture(post)
+        res = st.view.result
+        for b, (name, _) in bone_meshes(nodes).items():
+            assert np.allclose(world_pose(nodes, name), res.body_transforms[0, res.bodies.index(b)], atol=1e-9), (post, b)
+    client.log.clear()
+    st.set_posture([-25, 90, -110, -15])  # theta1 alone
+    frames = {n for n, k, _ in client.log if k in ("wxyz", "position") and nodes[n].kind == "frame"}
+    assert 0 < len(frames) < len(res.bodies) - 2, frames  # not every body: the joints that moved
+
+
+def test_bone_frame_tree_roots_what_has_no_drawn_parent_and_never_nests_without_end():
+    from explorer.app.bone_nodes import MAX_DEPTH, frame_tree, relative_transforms
+
+    names, up = frame_tree(("a", "b", "c", "d"), {"a": None, "b": "a", "c": "x", "d": "d"})
+    assert names == {"a": "/bones/a", "b": "/bones/a/b", "c": "/bones/c", "d": "/bones/d"}
+    assert up == {"a": None, "b": "a", "c": None, "d": None}  # a parent outside the bodies, or itself: a root
+    chain = tuple(f"b{i}" for i in range(3000))  # a chain thousands deep: nested at most MAX_DEPTH
+    names, up = frame_tree(chain, {c: p for p, c in zip(chain, chain[1:])})
+    assert max(n.count("/") for n in names.values()) <= MAX_DEPTH + 1 and up["b1"] == "b0"
+    rng = np.random.default_rng(0)  # relative transforms compose back to the world ones
+    world = np.tile(np.eye(4), (3, 1, 1))
+    world[:, :3, :3] = vtf.SO3.sample_uniform(rng, batch_axes=(3,)).as_matrix()
+    world[:, :3, 3] = rng.normal(size=(3, 3))
+    r, p = relative_transforms(world, np.array([-1, 0, 1]))
+    local = np.tile(np.eye(4), (3, 1, 1))
+    local[:, :3, :3], local[:, :3, 3] = r, p
+    assert np.allclose(local[0] @ local[1] @ local[2], world[2]) and np.allclose(local[0], world[0])
 
 
 class Click:
@@ -202,7 +265,7 @@ def test_bones_are_see_through_unless_made_opaque(gait2354):
     from explorer.app.bone_nodes import BONE_OPACITY
 
     st, client, sc = setup(gait2354)
-    bones = [n for name, n in client.scene.nodes.items() if name.startswith("/bones/")]
+    bones = [n for _, n in bone_meshes(client.scene.nodes).values()]
     assert bones and all(n.opacity == BONE_OPACITY < 1 for n in bones)
     sc.set_bones_opaque(True)
     assert all(n.opacity is None for n in bones)
@@ -247,10 +310,11 @@ def test_lighter_bones_while_the_posture_moves_and_the_full_ones_once_it_rests(g
     st = TabState(Caches(gait2354), gait2354, run=lambda fn: fn(), load_grid=False)
     client, res = FakeClient(), st.view.result
     sc = Scene(client, meshes_for(st.cache, res.bodies), len(sagittal_muscles(res)[0]),
-               meshes_for(st.cache, res.bodies, moving=True))
+               meshes_for(st.cache, res.bodies, moving=True), body_parents(res))
     nodes = client.scene.nodes
-    full = {n.split("/")[-1]: v for n, v in nodes.items() if n.startswith("/bones/")}
-    light = {n.split("/")[-1]: v for n, v in nodes.items() if n.startswith("/bones_moving/")}
+    full = {b: v for b, (_, v) in bone_meshes(nodes).items()}
+    light = {b: v for b, (_, v) in bone_meshes(nodes, "mesh_moving").items()}
+    where = {b: n for b, (n, _) in bone_meshes(nodes, "mesh_moving").items()}
     assert full and set(full) == set(light)
     assert sum(len(v.faces) for v in light.values()) < 0.75 * sum(len(v.faces) for v in full.values())
 
@@ -263,12 +327,13 @@ def test_lighter_bones_while_the_posture_moves_and_the_full_ones_once_it_rests(g
     st.set_posture([-20, 90, -110, -15])  # a move: the lighter set, placed where the body now is
     assert sc.moving and shown(light) == set(light) and not shown(full)
     k = st.view.result.bodies.index("tibia_r")
-    assert np.allclose(light["tibia_r"].position, st.view.result.body_transforms[0, k, :3, 3])
+    assert np.allclose(world_pose(nodes, where["tibia_r"]), st.view.result.body_transforms[0, k])
     st.select("soleus_r")  # not a move: still the lighter set
     assert sc.moving
     sc.settle()  # at rest: the full set, at the last posture
     assert not sc.moving and shown(full) == set(full) and not shown(light)
-    assert np.allclose(full["tibia_r"].position, st.view.result.body_transforms[0, k, :3, 3])
+    full_at = {b: n for b, (n, _) in bone_meshes(nodes).items()}
+    assert np.allclose(world_pose(nodes, full_at["tibia_r"]), st.view.result.body_transforms[0, k])
     sc.set_bones_visible(False)
     st.set_posture([-10, 90, -110, -15])
     assert sc.moving and not shown(full) and not shown(light)  # "Bone meshes" off: neither set

@@ -46,3 +46,20 @@ def test_simplify_leaves_small_meshes_alone_and_reduces_large_ones():
 def test_marker_sphere_is_light():
     v, f = unit_sphere()
     assert len(f) == 80 and np.allclose(np.linalg.norm(v, axis=1), 1.0, atol=1e-6)
+
+
+def test_the_com_acceleration_arrow_is_as_long_as_its_share_of_the_limit_and_collapses_when_zero():
+    from explorer.app.view_geometry import ARROW_HEAD_M, ARROW_M, arrow_strokes
+
+    com = np.array([0.1, 0.9, 0.05])
+    a = arrow_strokes(com, 3.0, 4.0, 10.0)  # |a| = 5, half the limit: half the full length, along (0.6, 0.8)
+    assert a.shape == (3, 2, 3) and a.dtype == np.float32
+    assert np.allclose(a[0, 0], com) and np.allclose(a[0, 1, :2] - com[:2], 0.5 * ARROW_M * np.array([0.6, 0.8]))
+    assert np.allclose(a[:, :, 2], com[2]) and np.allclose(a[1:, 0], a[0, 1])  # the head starts at the tip
+    for k in (1, 2):  # each head stroke: back along the shaft by the head size, half of it to one side
+        back = a[0, 1, :2] - a[k, 1, :2]
+        assert np.isclose(back @ np.array([0.6, 0.8]), ARROW_HEAD_M, atol=1e-6)
+        assert np.isclose(abs(back @ np.array([-0.8, 0.6])), 0.5 * ARROW_HEAD_M, atol=1e-6)
+    assert np.allclose(np.linalg.norm(arrow_strokes(com, 0.0, 1e9, 1.0)[0, 1] - com), ARROW_M)  # never longer
+    for ax, ay in ((0.0, 0.0), (np.nan, 1.0), (np.inf, 0.0)):
+        assert np.allclose(arrow_strokes(com, ax, ay, 1.0), com)  # a point inside the COM marker

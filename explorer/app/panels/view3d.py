@@ -14,7 +14,7 @@ app/bone_nodes.py)."""
 from __future__ import annotations
 
 from explorer.app.jobs import AfterQuiet
-from explorer.app.view_geometry import meshes_for, sagittal_muscles
+from explorer.app.view_geometry import body_parents, meshes_for, sagittal_muscles
 
 SETTLE_S = 0.6  # s without a move before the full bone meshes come back
 
@@ -75,7 +75,7 @@ class ViewPanel:
         # the tab's own cache holds the model's meshes (Caches.get of an evicted model would make them again)
         cache = s.cache if s.cache.model is view.model else s.caches.get(view.model)
         self.scene.set_model(meshes_for(cache, res.bodies), len(sagittal_muscles(res)[0]),
-                             meshes_for(cache, res.bodies, moving=True))
+                             meshes_for(cache, res.bodies, moving=True), body_parents(res))
         self._model = view.model
         self.scene.set_bones_visible(self.bones.value)
         self.scene.set_bones_opaque(self.opaque.value)
