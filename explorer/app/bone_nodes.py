@@ -43,11 +43,11 @@ def relative_transforms(world: np.ndarray, parent: np.ndarray) -> tuple[np.ndarr
     """(B, 4, 4) body-to-world transforms and (B,) parent index (-1: a root) -> each body's rotation (B, 3, 3)
     and position (B, 3) in its parent's frame (a root's: in the world)."""
     r, p = world[:, :3, :3], world[:, :3, 3]
-    has = parent >= 0
-    rp = np.where(has[:, None, None], r[parent], np.eye(3))
-    pp = np.where(has[:, None], p[parent], 0.0)
-    rt = np.swapaxes(rp, 1, 2)
-    return rt @ r, np.einsum("bij,bj->bi", rt, p - pp)
+    rt = np.swapaxes(r[parent], 1, 2)  # a root's row is fixed below
+    local_r, local_p = rt @ r, (rt @ (p - p[parent])[..., None])[..., 0]
+    root = parent < 0
+    local_r[root], local_p[root] = r[root], p[root]
+    return local_r, local_p
 
 
 MAX_DEPTH = 16  # frames nested at most this deep (a body deeper in a long chain is placed as a root)
@@ -88,8 +88,10 @@ class BoneNodes:
         self.moving = False
         self._pose = None  # (bodies, (B, 4, 4) transforms) last shown
         self._up: dict = {}  # body -> the parent body its frame hangs from (None: a root)
-        self._parent = None  # (bodies in the order posed, (B,) index of each one's parent frame, -1: a root)
-        self._placed: dict = {}  # body -> (7,) wxyz and position last sent for its frame
+        # (bodies in the order posed, (B,) index of each one's parent frame, -1: a root); posed in another order
+        # than the frames': also (the bodies placed, their rows in the transforms)
+        self._parent = None
+        self._placed = np.empty((0, 7))  # (B, 7) wxyz and position last sent for each frame of `_parent`'s bodies
 
     def ids(self) -> set:
         return {id(h) for h in (*self.frames.values(), *self.full.values(), *self.light.values())}
@@ -106,7 +108,7 @@ class BoneNodes:
         self.full = self._meshes(names, "mesh", meshes, self.on)
         self.light = self._meshes(names, "mesh_moving", moving_meshes or {}, False)
         self._parent = (bodies, self._parent_index(bodies))
-        self._placed = {}
+        self._placed = np.full((len(bodies), 7), np.nan)
         self.moving, self._pose = False, None
 
     def _meshes(self, names, leaf, meshes, visible):
@@ -152,11 +154,13 @@ class BoneNodes:
         if self._parent is None or bodies != self._parent[0]:  # other bodies than the frames': those it can place
             at = {b: i for i, b in enumerate(bodies)}
             keep = [b for b in self.frames if all(a in at for a in self._ancestors(b))]
-            x, bodies = x[[at[b] for b in keep]], tuple(keep)
-            self._parent = (bodies, self._parent_index(bodies))
+            self._parent = (bodies, self._parent_index(keep), tuple(keep), [at[b] for b in keep])
+            self._placed = np.full((len(keep), 7), np.nan)
+        if len(self._parent) > 2:
+            bodies, x = self._parent[2], x[self._parent[3]]
         r, p = relative_transforms(x, self._parent[1])
         local = np.concatenate([wxyz_of(r), p], axis=1)  # (B, 7), every body at once
-        last = np.array([self._placed.get(b, np.full(7, np.nan)) for b in bodies]).reshape(-1, 7)
+        last = self._placed
         # rounding noise (1e-16) from re-evaluating the same joint is no change worth a message
         same = np.abs(local - last) <= 1e-9
         turned, moved = ~same[:, :4].all(axis=1), ~same[:, 4:].all(axis=1)
@@ -169,7 +173,7 @@ class BoneNodes:
                 send(h, "wxyz", local[bi, :4])
             if moved[bi]:
                 send(h, "position", local[bi, 4:])
-            self._placed[b] = np.where(same[bi], last[bi], local[bi])  # what the browser now has
+            last[bi] = np.where(same[bi], last[bi], local[bi])  # what the browser now has
         return bool((turned | moved).any())
 
     def _ancestors(self, b):

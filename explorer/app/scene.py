@@ -23,7 +23,7 @@ import viser
 from explorer.app.bone_nodes import BoneNodes
 from explorer.app.camera import CameraFraming
 from explorer.app.joint_arcs import SEGMENTS as _ARC_SEGMENTS
-from explorer.app.view_geometry import PLANE_Z, arrow_strokes, nearest_segment, sagittal_muscles, unit_sphere
+from explorer.app.view_geometry import PLANE_Z, arrow_strokes, chain_points, muscle_segments, nearest_segment, sagittal_muscles, unit_sphere
 from explorer.app.viser_door import send
 from explorer.figures.colors import srgb_to_linear, to_rgb
 
@@ -46,6 +46,8 @@ WIDTHS = {"links": 0.015, "muscles": 0.012, "muscle_edges": 0.017, "highlight_ed
 POLY_WIDTH = 0.01  # m: the capacity polygon, its gravity arrow and the joint-acceleration arcs
 PX_PER_M = 420.0  # screen pixels per metre at the default framing (a 900-pixel-high canvas, the body framed)
 FLOOR = np.array([[[-1.2, 0, PLANE_Z], [0.6, 0, PLANE_Z]]], np.float32)
+EDGE_BEHIND = np.array([0, 0, -0.004], np.float32)  # each muscle's dark edge, just behind it
+HIGHLIGHT_BEHIND = np.array([0, 0, -0.005], np.float32)
 # The 4-link chain, the COM-acceleration arrow and the floor are one line node (four links, three arrow
 # strokes, the floor): every viser line costs software WebGL two draw calls a frame (core and antialiasing
 # fringe). Per-vertex colours reach the shader as linear values (as the markers' do): linearised here.
@@ -230,26 +232,23 @@ class Scene:
         """Place everything at posture 0 of the view's result; colour muscles by its values (`pick`: kept for
         callers; clicks always find the muscle from the lines last drawn)."""
         res, selected, limit = view.result, view.selected, view.limit
-        pm = res.planar
         with self.lock, self.client.atomic():
             self._bones.pose(res.bodies, res.body_transforms[0])
-            chain = np.concatenate([pm.joints[0], pm.link_com[0, 3:4]])  # pivot, A, K, H, HAT COM
-            p3 = np.concatenate([chain, np.full((5, 1), PLANE_Z)], axis=1)
-            com = np.array([*res.com[0], PLANE_Z + 0.02])
-            coms = np.concatenate([pm.link_com[0, :4], np.full((4, 1), PLANE_Z + 0.01)], axis=1)
-            self._set(self.markers, "batched_positions", np.concatenate([p3[:4], coms, com[None]]).astype(np.float32))
+            markers, links, com = chain_points(res)
+            self._set(self.markers, "batched_positions", markers)
             segs, owner = sagittal_muscles(res)
             self._drawn = (segs, owner, list(res.muscles))
             rgb = to_rgb(view.values, limit)[owner]
             if getattr(view, "hidden", False):  # predict, then reveal: no colour gives the answer away
                 rgb = np.full_like(rgb, HIDDEN_COLOR)
             self._set(self.muscles, "points", segs)
-            self._set(self.muscle_edges, "points", segs + np.array([0, 0, -0.004], np.float32))
+            self._set(self.muscle_edges, "points", segs + EDGE_BEHIND)
             self._set(self.muscles, "colors", np.stack([rgb, rgb], axis=1))
             self._show_selected(res, segs, owner, rgb, selected)
-            arrow = self._arrow(res, com, selected, limit, arrow_on and not getattr(view, "hidden", False))
-            links = np.stack([p3[:-1], p3[1:]], axis=1)
-            self._set(self.links, "points", np.concatenate([links, arrow, FLOOR]).astype(np.float32))
+            lines = np.empty((8, 2, 3), np.float32)  # the four links, the arrow's three strokes, the floor
+            lines[:4], lines[7] = links, FLOOR[0]
+            lines[4:7] = self._arrow(res, com, selected, limit, arrow_on and not getattr(view, "hidden", False))
+            self._set(self.links, "points", lines)
 
     def _show_selected(self, res, segs, owner, rgb, selected):
         if selected not in res.muscles:
@@ -257,11 +256,11 @@ class Scene:
             self._set(self.highlight_edge, "visible", False)
             self._set(self.label, "text", "")
             return
-        m = res.muscles.index(selected)
-        sel = segs[owner == m]
+        a, b = muscle_segments(owner, res.muscles.index(selected))
+        sel = segs[a:b]
         self._set(self.highlight, "points", sel)
-        self._set(self.highlight, "colors", np.asarray(rgb[owner == m][0]))
-        self._set(self.highlight_edge, "points", sel + np.array([0, 0, -0.005], np.float32))
+        self._set(self.highlight, "colors", rgb[a])
+        self._set(self.highlight_edge, "points", sel + HIGHLIGHT_BEHIND)
         self._set(self.highlight, "visible", True)
         self._set(self.highlight_edge, "visible", True)
         mid = sel[len(sel) // 2, 0]

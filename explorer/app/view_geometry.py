@@ -142,6 +142,27 @@ def sagittal_muscles(res, i=0):
     return points[i].astype(np.float32)[pairs], owner
 
 
+def muscle_segments(owner: np.ndarray, m: int) -> tuple[int, int]:
+    """[a, b): the segments of muscle m in `sagittal_muscles`' (S,) owners (in muscle order: one run each)."""
+    a, b = np.searchsorted(owner, (m, m + 1))
+    return int(a), int(b)
+
+
+def chain_points(res, i=0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The 4-link model at posture i as drawn in the muscle plane: (9, 3) float32 marker centres (pivot, A,
+    K, H; the four segment COMs; the whole-body COM, each a little nearer the camera than the last kind),
+    (4, 2, 3) float32 the links (pivot-A, A-K, K-H, H-HAT COM) and (3,) the whole-body COM marker's centre."""
+    pm = res.planar
+    joints, coms = pm.joints[i], pm.link_com[i]
+    markers = np.empty((9, 3), np.float32)
+    markers[:4, :2], markers[4:8, :2], markers[8, :2] = joints[:4], coms[:4], res.com[i]
+    markers[:4, 2], markers[4:8, 2], markers[8, 2] = PLANE_Z, PLANE_Z + 0.01, PLANE_Z + 0.02
+    links = np.empty((4, 2, 3), np.float32)
+    links[:, 0, :2], links[:3, 1, :2], links[3, 1, :2] = joints[:4], joints[1:4], coms[3]
+    links[..., 2] = PLANE_Z
+    return markers, links, markers[8].astype(float)
+
+
 @functools.lru_cache(maxsize=64)
 def _segment_pairs(start: bytes, n_points: int) -> tuple[np.ndarray, np.ndarray]:
     """(S, 2) point indices of each drawn segment and (S,) its muscle, for muscles starting at `start`

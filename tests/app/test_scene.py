@@ -355,3 +355,22 @@ def test_bone_quaternions_are_the_rotations_viser_would_send(gait2354):
     q = wxyz_of(r)
     assert np.allclose(np.linalg.norm(q, axis=1), 1.0)
     assert np.allclose(tf.SO3(q).as_matrix(), r, atol=1e-12)
+
+
+def test_bones_posed_in_another_order_or_without_a_body_place_what_they_can_and_resend_nothing_unchanged(gait2354):
+    st, client, sc = setup(gait2354)
+    res, nodes = st.view.result, client.scene.nodes
+    order = list(range(len(res.bodies)))[::-1]
+    bodies, x = [res.bodies[i] for i in order], res.body_transforms[0][order]
+    sc._bones.pose(bodies, x)
+    for b, (name, _) in bone_meshes(nodes).items():
+        assert np.allclose(world_pose(nodes, name), res.body_transforms[0, res.bodies.index(b)]), b
+    client.log.clear()
+    sc._bones.pose(bodies, x)
+    assert client.log == []  # the same placement again: nothing sent
+    keep = [i for i, b in enumerate(bodies) if b != "talus_r"]  # without the talus: nothing below it is moved
+    moved = res.body_transforms[0][order].copy()
+    moved[:, :3, 3] += 0.1
+    sc._bones.pose([bodies[i] for i in keep], moved[keep])
+    placed = {n for n, k, _ in client.log if k == "position"}
+    assert placed and not any("talus_r" in n for n in placed)

@@ -24,11 +24,11 @@ def theta0_text(theta0: float) -> str:
 
 
 def angle_table(res) -> str:
-    a, oor, ok = res.opensim_angles[0], res.out_of_range[0], bool(res.valid[0])
+    a, oor, ok = res.opensim_angles[0].tolist(), res.out_of_range[0].tolist(), bool(res.valid[0])  # Python scalars
     flags = ["\u26a0 outside model range" if o else "ok" for o in oor]
     rows = [f"| {n} | {v + 0.0:.0f}\u00b0 | {f} |" for n, v, f in zip(ANGLE_ROWS, a, flags)]
     lines = ["| OpenSim angle | value | |", "|---|---:|---|", *rows,
-             f"| foot position | {res.foot_position[0]:+.3f} | leg lengths |"]
+             f"| foot position | {float(res.foot_position[0]):+.3f} | leg lengths |"]
     if not ok:
         lines.append("\n**\u26a0 Constraint violated: lumbar flexion > 90\u00b0** \u2014 the paper excludes this posture.")
     return "\n".join(lines)
