@@ -240,7 +240,7 @@ async def run(a, url, pid):
 
     t_start = time.perf_counter() + 0.5
     print(f"{len(live)} tabs ready; moving for {a.duration:g} s", file=sys.stderr, flush=True)
-    cpu0 = cpu_s(pid)
+    cpu0, own0 = cpu_s(pid), time.process_time()
     texts0 = sum(t.texts for t in live)
     probes = [asyncio.create_task(_delayed(t_start + f * a.duration - time.perf_counter(), probe_new_tab, url,
                                            a.timeout)) for f in (0.3, 0.6, 0.9)]
@@ -249,6 +249,7 @@ async def run(a, url, pid):
     cpu1 = cpu_s(pid)
     wall = max(1e-9, time.perf_counter() - t_start)
     report["cpu"] = None if cpu0 is None or cpu1 is None else (cpu1 - cpu0) / wall
+    report["clients_cpu"] = (time.process_time() - own0) / wall  # this process: the N clients, on the same cores
     updates = sum(t.texts for t in live) - texts0
     report["cpu_per_update"] = None if report["cpu"] is None or not updates else report["cpu"] * wall / updates
     report["updates_per_s"] = updates / wall
@@ -317,6 +318,7 @@ def print_report(a, r, log_errors):
          f"{fmt(max(first_scene) if first_scene else None, ' s', 2)} (posture text "
          f"{fmt(max(first_text) if first_text else None, ' s', 2)})"),
         ("server CPU while moving (cores busy; 1 = one core)", fmt(r.get("cpu"), "", 2)),
+        ("the clients' own CPU meanwhile (this process, on the same cores)", fmt(r.get("clients_cpu"), "", 2)),
         ("posture updates computed per second (all tabs)", fmt(r.get("updates_per_s"), "", 0)),
         ("server CPU per posture update (everything it costs)", fmt(1e3 * (r.get("cpu_per_update") or float("nan")),
                                                                     " ms", 1)),
