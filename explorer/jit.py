@@ -1,5 +1,6 @@
 """`jit`: numba's njit for every compiled loop of the explorer (kinematics, path points and moment arms,
-wrapping, the 4-link placement, the SPD solve), with its on-disk cache in the user's cache folder.
+wrapping, the 4-link placement, the SPD solve, the bone frames of the 3D view), with its on-disk cache in
+the user's cache folder.
 
 A fresh process then loads the compiled code (~0.1 s a module) instead of compiling it (seconds). The
 cache, its lock and its stamp live under `CACHE_DIR`: $NUMBA_CACHE_DIR/explorer if that is set, else

@@ -11,9 +11,9 @@ sets share one placement (`settle` only swaps which set is shown). Without a tre
 from __future__ import annotations
 
 import numpy as np
-import viser.transforms as tf
 
 from explorer.app.viser_door import send
+from explorer.jit import jit
 
 BONE_COLOR = (226, 214, 190)
 # One see-through layer: front faces only (a double-sided transparent mesh is drawn in two passes, back
@@ -22,32 +22,62 @@ BONE_OPACITY = 0.7
 ROOT = "/bones"
 
 
-def wxyz_of(r) -> np.ndarray:
-    """(B, 3, 3) rotation matrices as (B, 4) unit quaternions (w, x, y, z): from the trace where it is well
-    away from -1 (every body of a sit-to-stand: ~10 us against ~40 us for viser's four-case conversion,
-    on every posture update of every tab), viser's conversion otherwise."""
-    t = 1.0 + r[:, 0, 0] + r[:, 1, 1] + r[:, 2, 2]
-    if not (t > 0.1).all():
-        return tf.SO3.from_matrix(r).wxyz
-    w = 0.5 * np.sqrt(t)
-    q = np.empty((len(r), 4))
-    q[:, 0] = w
-    k = 0.25 / w
-    q[:, 1] = (r[:, 2, 1] - r[:, 1, 2]) * k
-    q[:, 2] = (r[:, 0, 2] - r[:, 2, 0]) * k
-    q[:, 3] = (r[:, 1, 0] - r[:, 0, 1]) * k
-    return q
+def frame_placements(world: np.ndarray, parent: np.ndarray, last: np.ndarray, tol: float = 1e-9):
+    """Each frame's placement under its parent, compared with the last one sent: (B, 4, 4) body-to-world
+    transforms, (B,) parent index (-1: a root) and (B, 7) the last wxyz and position sent (NaN: none) ->
+    (B, 7) the placements (a unit quaternion w, x, y, z, then x, y, z), (B,) turned and (B,) moved (which
+    differ from `last` by more than `tol`). One compiled loop: the same in numpy took ~25 calls, ~50 us
+    (more with cold caches), on every posture update of every tab."""
+    b = len(world)
+    local, turned, moved = np.empty((b, 7)), np.empty(b, np.bool_), np.empty(b, np.bool_)
+    _placements(np.ascontiguousarray(world, np.float64), np.ascontiguousarray(parent, np.int64),
+                np.ascontiguousarray(last, np.float64), float(tol), local, turned, moved)
+    return local, turned, moved
 
 
-def relative_transforms(world: np.ndarray, parent: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(B, 4, 4) body-to-world transforms and (B,) parent index (-1: a root) -> each body's rotation (B, 3, 3)
-    and position (B, 3) in its parent's frame (a root's: in the world)."""
-    r, p = world[:, :3, :3], world[:, :3, 3]
-    rt = np.swapaxes(r[parent], 1, 2)  # a root's row is fixed below
-    local_r, local_p = rt @ r, (rt @ (p - p[parent])[..., None])[..., 0]
-    root = parent < 0
-    local_r[root], local_p[root] = r[root], p[root]
-    return local_r, local_p
+def load_compiled() -> None:
+    """Compile (or load from numba's cache) the placement loop now, not in the first tab."""
+    frame_placements(np.eye(4)[None], np.array([-1]), np.full((1, 7), np.nan))
+
+
+@jit
+def _placements(world, parent, last, tol, local, turned, moved):
+    r = np.empty((3, 3))
+    for b in range(world.shape[0]):
+        p = parent[b]
+        for i in range(3):
+            if p < 0:
+                local[b, 4 + i] = world[b, i, 3]
+                for j in range(3):
+                    r[i, j] = world[b, i, j]
+            else:  # Rp^T R and Rp^T (t - tp)
+                local[b, 4 + i] = (world[p, 0, i] * (world[b, 0, 3] - world[p, 0, 3])
+                                   + world[p, 1, i] * (world[b, 1, 3] - world[p, 1, 3])
+                                   + world[p, 2, i] * (world[b, 2, 3] - world[p, 2, 3]))
+                for j in range(3):
+                    r[i, j] = world[p, 0, i] * world[b, 0, j] + world[p, 1, i] * world[b, 1, j] + world[p, 2, i] * world[b, 2, j]
+        t = r[0, 0] + r[1, 1] + r[2, 2]
+        if t > 0.0:  # Shepperd's four cases: the largest of w, x, y, z first (w >= 0 where the trace allows)
+            s = 2.0 * np.sqrt(1.0 + t)
+            w, x, y, z = 0.25 * s, (r[2, 1] - r[1, 2]) / s, (r[0, 2] - r[2, 0]) / s, (r[1, 0] - r[0, 1]) / s
+        elif r[0, 0] > r[1, 1] and r[0, 0] > r[2, 2]:
+            s = 2.0 * np.sqrt(1.0 + r[0, 0] - r[1, 1] - r[2, 2])
+            w, x, y, z = (r[2, 1] - r[1, 2]) / s, 0.25 * s, (r[0, 1] + r[1, 0]) / s, (r[0, 2] + r[2, 0]) / s
+        elif r[1, 1] > r[2, 2]:
+            s = 2.0 * np.sqrt(1.0 + r[1, 1] - r[0, 0] - r[2, 2])
+            w, x, y, z = (r[0, 2] - r[2, 0]) / s, (r[0, 1] + r[1, 0]) / s, 0.25 * s, (r[1, 2] + r[2, 1]) / s
+        else:
+            s = 2.0 * np.sqrt(1.0 + r[2, 2] - r[0, 0] - r[1, 1])
+            w, x, y, z = (r[1, 0] - r[0, 1]) / s, (r[0, 2] + r[2, 0]) / s, (r[1, 2] + r[2, 1]) / s, 0.25 * s
+        local[b, 0], local[b, 1], local[b, 2], local[b, 3] = w, x, y, z
+        turned[b] = False
+        moved[b] = False
+        for k in range(7):
+            if not abs(local[b, k] - last[b, k]) <= tol:  # NaN (nothing sent yet) differs too
+                if k < 4:
+                    turned[b] = True
+                else:
+                    moved[b] = True
 
 
 MAX_DEPTH = 16  # frames nested at most this deep (a body deeper in a long chain is placed as a root)
@@ -158,22 +188,20 @@ class BoneNodes:
             self._placed = np.full((len(keep), 7), np.nan)
         if len(self._parent) > 2:
             bodies, x = self._parent[2], x[self._parent[3]]
-        r, p = relative_transforms(x, self._parent[1])
-        local = np.concatenate([wxyz_of(r), p], axis=1)  # (B, 7), every body at once
         last = self._placed
         # rounding noise (1e-16) from re-evaluating the same joint is no change worth a message
-        same = np.abs(local - last) <= 1e-9
-        turned, moved = ~same[:, :4].all(axis=1), ~same[:, 4:].all(axis=1)
+        local, turned, moved = frame_placements(x, self._parent[1], last)
         for bi in np.flatnonzero(turned | moved):
             b = bodies[bi]
             h = self.frames.get(b)
             if h is None:
                 continue
-            if turned[bi]:
+            if turned[bi]:  # what the browser now has: `last`
                 send(h, "wxyz", local[bi, :4])
+                last[bi, :4] = local[bi, :4]
             if moved[bi]:
                 send(h, "position", local[bi, 4:])
-            last[bi] = np.where(same[bi], last[bi], local[bi])  # what the browser now has
+                last[bi, 4:] = local[bi, 4:]
         return bool((turned | moved).any())
 
     def _ancestors(self, b):

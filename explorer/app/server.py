@@ -12,7 +12,7 @@ from pathlib import Path
 import viser
 
 import explorer
-from explorer.app import memory, uploads, validation, viser_door
+from explorer.app import bone_nodes, memory, uploads, validation, viser_door
 from explorer.app.cache import Caches
 from explorer.app.tab import Tab
 from explorer.app.view_geometry import INITIAL_CAMERA
@@ -95,6 +95,7 @@ class App:
         if prewarm:
             threading.Thread(target=self.cache.grid, args=(explorer.Options(),), daemon=True).start()
             threading.Thread(target=uploads.start_readers, daemon=True).start()  # the first upload waits for none
+            threading.Thread(target=bone_nodes.load_compiled, daemon=True).start()
         memory.give_back()  # what the server loaded is frozen: the collections while tabs are open skip it
         self._first_tab = True  # ... and what the first tab loaded for every tab (lazy imports, shared caches)
 

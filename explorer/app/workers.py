@@ -120,12 +120,13 @@ def _share_before_fork(cache) -> None:
     upload readers' forkserver (`_adopt_readers`)."""
     import explorer
     import explorer.app.tab  # noqa: F401 - viser, the panels and the figures
-    from explorer.app import exporting, memory, uploads  # noqa: F401 - (PIL)
+    from explorer.app import bone_nodes, exporting, memory, uploads  # noqa: F401 - (PIL)
     from explorer.app.view_geometry import meshes_for
 
     bodies = cache.grid(explorer.Options()).result.bodies
     meshes_for(cache, bodies)
     meshes_for(cache, bodies, moving=True)
+    bone_nodes.load_compiled()
     uploads.start_readers()
     memory.give_back()  # collected and frozen: the workers never walk (and so never copy) these objects
 

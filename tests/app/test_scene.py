@@ -172,7 +172,7 @@ def test_bone_frames_place_every_body_where_the_model_puts_it_and_send_only_the_
 
 
 def test_bone_frame_tree_roots_what_has_no_drawn_parent_and_never_nests_without_end():
-    from explorer.app.bone_nodes import MAX_DEPTH, frame_tree, relative_transforms
+    from explorer.app.bone_nodes import MAX_DEPTH, frame_placements, frame_tree
 
     names, up = frame_tree(("a", "b", "c", "d"), {"a": None, "b": "a", "c": "x", "d": "d"})
     assert names == {"a": "/bones/a", "b": "/bones/a/b", "c": "/bones/c", "d": "/bones/d"}
@@ -180,14 +180,27 @@ def test_bone_frame_tree_roots_what_has_no_drawn_parent_and_never_nests_without_
     chain = tuple(f"b{i}" for i in range(3000))  # a chain thousands deep: nested at most MAX_DEPTH
     names, up = frame_tree(chain, {c: p for p, c in zip(chain, chain[1:])})
     assert max(n.count("/") for n in names.values()) <= MAX_DEPTH + 1 and up["b1"] == "b0"
-    rng = np.random.default_rng(0)  # relative transforms compose back to the world ones
-    world = np.tile(np.eye(4), (3, 1, 1))
-    world[:, :3, :3] = vtf.SO3.sample_uniform(rng, batch_axes=(3,)).as_matrix()
-    world[:, :3, 3] = rng.normal(size=(3, 3))
-    r, p = relative_transforms(world, np.array([-1, 0, 1]))
-    local = np.tile(np.eye(4), (3, 1, 1))
-    local[:, :3, :3], local[:, :3, 3] = r, p
-    assert np.allclose(local[0] @ local[1] @ local[2], world[2]) and np.allclose(local[0], world[0])
+    rng = np.random.default_rng(0)  # placements under the parents compose back to the world transforms
+    n = 50
+    world = np.tile(np.eye(4), (n, 1, 1))
+    world[:, :3, :3] = vtf.SO3.sample_uniform(rng, batch_axes=(n,)).as_matrix()
+    world[:, :3, 3] = rng.normal(size=(n, 3))
+    parent = np.array([-1, -1] + [int(rng.integers(0, k)) for k in range(2, n)])
+    placed, turned, moved = frame_placements(world, parent, np.full((n, 7), np.nan))
+    assert turned.all() and moved.all()  # nothing sent yet: every frame
+    local = np.tile(np.eye(4), (n, 1, 1))
+    local[:, :3, :3], local[:, :3, 3] = vtf.SO3(placed[:, :4]).as_matrix(), placed[:, 4:]
+    for b in range(n):
+        x, c = local[b], parent[b]
+        while c >= 0:
+            x, c = local[c] @ x, parent[c]
+        assert np.allclose(x, world[b], atol=1e-12), b
+    again = frame_placements(world, parent, placed)
+    assert not again[1].any() and not again[2].any()  # the same placements: nothing to send
+    nudged = placed.copy()
+    nudged[3, 5] += 1e-6  # a frame moved, not turned
+    _, turned, moved = frame_placements(world, parent, nudged)
+    assert moved.tolist() == [b == 3 for b in range(n)] and not turned.any()
 
 
 class Click:
@@ -346,15 +359,17 @@ def test_lighter_bones_while_the_posture_moves_and_the_full_ones_once_it_rests(g
 def test_bone_quaternions_are_the_rotations_viser_would_send(gait2354):
     import viser.transforms as tf
 
-    from explorer.app.bone_nodes import wxyz_of
+    from explorer.app.bone_nodes import frame_placements
 
     res = explorer.evaluate(gait2354, [[t1, t2, t3, tilt] for t1 in (-40, 0) for t2 in (0, 140) for t3 in (-180, 0)
                                        for tilt in (-60, 40)])
-    r = res.body_transforms[..., :3, :3].reshape(-1, 3, 3)
-    r = np.concatenate([r, np.diag([1.0, -1.0, -1.0])[None]])  # a half turn: viser's conversion is used
-    q = wxyz_of(r)
-    assert np.allclose(np.linalg.norm(q, axis=1), 1.0)
-    assert np.allclose(tf.SO3(q).as_matrix(), r, atol=1e-12)
+    x = res.body_transforms.reshape(-1, 4, 4)
+    half = np.tile(np.eye(4), (3, 1, 1))  # half turns about x, y, z: each of the other three branches
+    half[:, :3, :3] = [np.diag([1.0, -1.0, -1.0]), np.diag([-1.0, 1.0, -1.0]), np.diag([-1.0, -1.0, 1.0])]
+    x = np.concatenate([x, half])
+    q = frame_placements(x, np.full(len(x), -1), np.full((len(x), 7), np.nan))[0]
+    assert np.allclose(np.linalg.norm(q[:, :4], axis=1), 1.0)
+    assert np.allclose(tf.SO3(q[:, :4]).as_matrix(), x[:, :3, :3], atol=1e-12) and np.allclose(q[:, 4:], x[:, :3, 3])
 
 
 def test_bones_posed_in_another_order_or_without_a_body_place_what_they_can_and_resend_nothing_unchanged(gait2354):
