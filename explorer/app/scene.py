@@ -24,7 +24,7 @@ from explorer.app.bone_nodes import BoneNodes
 from explorer.app.camera import CameraFraming
 from explorer.app.joint_arcs import SEGMENTS as _ARC_SEGMENTS
 from explorer.app.view_geometry import PLANE_Z, arrow_strokes, chain_points, muscle_segments, nearest_segment, sagittal_muscles, unit_sphere
-from explorer.app.viser_door import send
+from explorer.app.viser_door import send, send_arrays
 from explorer.figures.colors import srgb_to_linear, to_rgb
 
 PICK_TOLERANCE = 0.03  # m: a click farther than this from every muscle line selects nothing
@@ -132,6 +132,15 @@ class Scene:
             return
         self._sent[key] = value.copy() if isinstance(value, np.ndarray) else value
         send(handle, prop, value)
+
+    def _set_arrays(self, handle, **values):
+        """`_set` of several array properties of one node: those that changed go in one message."""
+        changed = {p: v for p, v in values.items() if (old := self._sent.get((id(handle), p))) is None or not _same(old, v)}
+        if len(changed) > 1 and send_arrays(handle, changed):
+            self._sent.update({(id(handle), p): np.array(v) for p, v in changed.items()})
+        else:
+            for p, v in changed.items():
+                self._set(handle, p, v)
 
     def _make_muscles(self, segments: int):
         """The muscle lines, one buffer of `segments` segments for the model (its length never changes),
@@ -241,9 +250,8 @@ class Scene:
             rgb = to_rgb(view.values, limit)[owner]
             if getattr(view, "hidden", False):  # predict, then reveal: no colour gives the answer away
                 rgb = np.full_like(rgb, HIDDEN_COLOR)
-            self._set(self.muscles, "points", segs)
+            self._set_arrays(self.muscles, points=segs, colors=np.stack([rgb, rgb], axis=1))
             self._set(self.muscle_edges, "points", segs + EDGE_BEHIND)
-            self._set(self.muscles, "colors", np.stack([rgb, rgb], axis=1))
             self._show_selected(res, segs, owner, rgb, selected)
             lines = np.empty((8, 2, 3), np.float32)  # the four links, the arrow's three strokes, the floor
             lines[:4], lines[7] = links, FLOOR[0]
@@ -258,8 +266,7 @@ class Scene:
             return
         a, b = muscle_segments(owner, res.muscles.index(selected))
         sel = segs[a:b]
-        self._set(self.highlight, "points", sel)
-        self._set(self.highlight, "colors", rgb[a])
+        self._set_arrays(self.highlight, points=sel, colors=rgb[a])
         self._set(self.highlight_edge, "points", sel + HIGHLIGHT_BEHIND)
         self._set(self.highlight, "visible", True)
         self._set(self.highlight_edge, "visible", True)

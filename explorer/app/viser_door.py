@@ -9,7 +9,8 @@ Every name below that starts with an underscore, and viser's `_messages`, is int
   re-cast every value (np.allclose, type hints, two copies): ~75 us of the ~90 us a changed position
   costs. `send` queues the very message the setter would queue (SetPositionMessage,
   SetOrientationMessage, SceneNodeUpdateMessage, through the node's own scene API, so it is
-  owner-stamped and coalesced the same way) and keeps the handle's server-side value in step.
+  owner-stamped and coalesced the same way) and keeps the handle's server-side value in step; `send_arrays`
+  sends several array properties of one node in one such message.
 - A script run once in the page (`run_javascript`).
 - Checks in front of viser's own handlers of a tab's GUI messages (`guard_gui_messages`).
 - An image handle that keeps no copy of its pixels (`drop_image_pixels`).
@@ -110,13 +111,28 @@ def send(handle, prop: str, value) -> None:
         current[:] = v
         api._queue_scene_message(message(impl.name, tuple(v.tolist())))
         return
-    current = getattr(impl.props, prop, None) if prop in _ARRAYS else None
-    if not isinstance(current, np.ndarray):
+    if not send_arrays(handle, {prop: value}):
         setattr(handle, prop, value)
-        return
-    wire = np.array(value, dtype=current.dtype)  # a private copy for the wire, in the declared dtype
-    setattr(impl.props, prop, wire.copy())  # the server's own copy (never the one being serialised)
-    api._queue_scene_message(_messages.SceneNodeUpdateMessage(impl.name, {prop: wire}))
+
+
+def send_arrays(handle, values: dict) -> bool:
+    """`handle.prop = value` for each array property of `values` at once: one SceneNodeUpdateMessage (viser's
+    setter sends one per property). False, and nothing sent, where one of them is not an array property of
+    a live viser scene node as we know it."""
+    impl = getattr(handle, "_impl", None)
+    api = getattr(impl, "api", None)
+    if api is None or getattr(impl, "removed", True) or not hasattr(api, "_queue_scene_message"):
+        return False
+    wires = {}
+    for prop, value in values.items():
+        current = getattr(impl.props, prop, None) if prop in _ARRAYS else None
+        if not isinstance(current, np.ndarray):
+            return False
+        wires[prop] = np.array(value, dtype=current.dtype)  # a private copy for the wire, in the declared dtype
+    for prop, wire in wires.items():
+        setattr(impl.props, prop, wire.copy())  # the server's own copy (never the one being serialised)
+    api._queue_scene_message(_messages.SceneNodeUpdateMessage(impl.name, wires))
+    return True
 
 
 # ---------------------------------------------------------------- the page

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import viser
 
-from explorer.app.viser_door import send
+from explorer.app.viser_door import send, send_arrays
 from tests.support import free_port
 
 
@@ -86,6 +86,24 @@ def test_the_wire_copy_is_not_the_handles_own(server):
     h.points[:] = 5.0
     value[:] = 7.0
     assert np.all(wire == 1.0)
+
+
+def test_several_array_properties_go_in_one_message_with_what_each_setter_would_send(server):
+    a, b = _make(server.scene, "lines", "/e_lines"), _make(server.scene, "lines", "/f_lines")
+    points, colors = np.arange(18, dtype=np.float64).reshape(3, 2, 3) / 10, np.arange(18, dtype=np.uint8).reshape(3, 2, 3)
+    sent, undo = _capture(server.scene)
+    try:
+        a.points, a.colors = points, colors
+        assert send_arrays(b, {"points": points, "colors": colors})
+    finally:
+        undo()
+    assert len(sent) == 3 and type(sent[2]).__name__ == "SceneNodeUpdateMessage" and sent[2].name == b.name
+    assert {**sent[0].updates, **sent[1].updates}.keys() == sent[2].updates.keys()
+    for prop in ("points", "colors"):
+        assert np.array_equal(getattr(a, prop), getattr(b, prop)) and getattr(a, prop).dtype == getattr(b, prop).dtype
+        assert np.array_equal(sent[2].updates[prop], getattr(a, prop))
+    label = _make(server.scene, "label", "/g_label")
+    assert not send_arrays(label, {"position": (1.0, 2.0, 3.0)})  # not an array property: nothing sent, the caller sets it
 
 
 def test_a_removed_node_is_refused_as_viser_refuses_it(server):
