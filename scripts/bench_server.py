@@ -323,6 +323,8 @@ def print_report(a, r, log_errors):
         ("server CPU per posture update (everything it costs)", fmt(1e3 * (r.get("cpu_per_update") or float("nan")),
                                                                     " ms", 1)),
         ("machine load average (1 min) at the end of the moves", fmt(r.get("load"), "", 1)),
+        ("this machine's speed: one posture evaluated (best of 200), before the server / after the tabs",
+         " / ".join(fmt(r.get(k) and 1e3 * r[k], " ms", 3) for k in ("probe_before", "probe_after"))),
         ("received by the clients", f"{r['bytes_in'] / 1e6 / max(r['wall'], 1e-9):.1f} MB/s"),
         ("server memory (PSS, all its processes): idle / peak / with tabs / after they left",
          " / ".join(fmt(r[k], " MB") for k in ("rss_idle", "rss_peak", "rss_end", "rss_after"))),
@@ -366,6 +368,21 @@ def log_errors(log: Path) -> list[str]:
     return [ln for ln in log.read_text().splitlines() if " ERROR " in ln or ln.startswith("Traceback")]
 
 
+def machine_speed() -> float:
+    """Seconds of this process's CPU for one posture's `evaluate`, the best of 200: the same code runs 0.11-0.19 ms
+    here from one hour to the next (the machine's speed, not the explorer's), which the server's figures follow."""
+    import explorer
+
+    model, posture = explorer.load_model(), [[0.0, -20.0, 60.0, 70.0]]
+    explorer.evaluate(model, posture)
+    best = float("inf")
+    for _ in range(200):
+        t = time.process_time()
+        explorer.evaluate(model, posture)
+        best = min(best, time.process_time() - t)
+    return best
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--clients", type=int, default=30)
@@ -388,10 +405,12 @@ def main(argv=None):
     pid, port = a.pid, a.port
     tmp = tempfile.TemporaryDirectory(prefix="bench_server_")
     try:
+        probe = machine_speed()  # before the server starts, and after its tabs left
         if port is None:
             proc, port, log = start_server(Path(tmp.name), workers=a.workers)
             pid = proc.pid
         r = asyncio.run(run(a, f"ws://127.0.0.1:{port}", pid))
+        r["probe_after"], r["probe_before"] = machine_speed(), probe
         print_report(a, r, [f"server log: {e}" for e in (log_errors(log) if log is not None else [])])
     finally:
         if proc is not None:
