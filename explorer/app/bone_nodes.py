@@ -116,7 +116,7 @@ class BoneNodes:
         self.light: dict = {}  # body -> mesh node, the lighter meshes drawn while moving
         self.on = True  # bones shown at all ("Bone meshes")
         self.moving = False
-        self._pose = None  # (bodies, (B, 4, 4) transforms) last shown
+        self._pose = None  # the bodies last posed (None: none yet)
         self._up: dict = {}  # body -> the parent body its frame hangs from (None: a root)
         # (bodies in the order posed, (B,) index of each one's parent frame, -1: a root); posed in another order
         # than the frames': also (the bodies placed, their rows in the transforms)
