@@ -116,12 +116,13 @@ class BoneNodes:
         self.light: dict = {}  # body -> mesh node, the lighter meshes drawn while moving
         self.on = True  # bones shown at all ("Bone meshes")
         self.moving = False
-        self._pose = None  # the bodies last posed (None: none yet)
+        self._posed = False  # the frames were placed since they were built
         self._up: dict = {}  # body -> the parent body its frame hangs from (None: a root)
-        # (bodies in the order posed, (B,) index of each one's parent frame, -1: a root); posed in another order
-        # than the frames': also (the bodies placed, their rows in the transforms)
-        self._parent = None
-        self._placed = np.empty((0, 7))  # (B, 7) wxyz and position last sent for each frame of `_parent`'s bodies
+        self._posed_as: tuple = ()  # the bodies of the transforms `pose` is given (the model's order) ...
+        self._rows = None  # ... the rows of those transforms placed (None: all) ...
+        self._placed_bodies: tuple = ()  # ... their bodies, (B,) the index of each one's parent frame (-1: a root)
+        self._parent = np.empty(0, np.int64)
+        self._placed = np.empty((0, 7))  # (B, 7) wxyz and position last sent for each of them
 
     def ids(self) -> set:
         return {id(h) for h in (*self.frames.values(), *self.full.values(), *self.light.values())}
@@ -137,9 +138,8 @@ class BoneNodes:
                        for b in sorted(bodies, key=lambda b: names[b].count("/"))}  # parents first
         self.full = self._meshes(names, "mesh", meshes, self.on)
         self.light = self._meshes(names, "mesh_moving", moving_meshes or {}, False)
-        self._parent = (bodies, self._parent_index(bodies))
-        self._placed = np.full((len(bodies), 7), np.nan)
-        self.moving, self._pose = False, None
+        self._arrange(bodies, None, bodies)
+        self.moving, self._posed = False, False
 
     def _meshes(self, names, leaf, meshes, visible):
         return {b: self.client.scene.add_mesh_simple(
@@ -167,10 +167,10 @@ class BoneNodes:
         """Place the frames at (B, 4, 4) body transforms; a changed posture switches to the lighter set."""
         bodies = tuple(bodies)
         moved = self._place(bodies, np.asarray(transforms, float))
-        if moved and self.light and not self.moving and self._pose is not None:
+        if moved and self.light and not self.moving and self._posed:
             self.moving = True
             self._show_set()
-        self._pose = bodies
+        self._posed = True
 
     def settle(self):
         """The full set again (at the last posture shown: both sets hang from the same frames)."""
@@ -181,21 +181,18 @@ class BoneNodes:
 
     def _place(self, bodies, x) -> bool:
         """Send the frames whose placement changed (all compared at once); True if any did."""
-        if self._parent is None or bodies != self._parent[0]:  # other bodies than the frames': those it can place
+        if bodies != self._posed_as:  # other bodies than the frames': those it can place
             at = {b: i for i, b in enumerate(bodies)}
             keep = [b for b in self.frames if all(a in at for a in self._ancestors(b))]
-            self._parent = (bodies, self._parent_index(keep), tuple(keep), [at[b] for b in keep])
-            self._placed = np.full((len(keep), 7), np.nan)
-        if len(self._parent) > 2:
-            bodies, x = self._parent[2], x[self._parent[3]]
+            self._arrange(bodies, [at[b] for b in keep], tuple(keep))
+        if self._rows is not None:
+            x = x[self._rows]
+        bodies = self._placed_bodies
         last = self._placed
         # rounding noise (1e-16) from re-evaluating the same joint is no change worth a message
-        local, turned, moved = frame_placements(x, self._parent[1], last)
+        local, turned, moved = frame_placements(x, self._parent, last)
         for bi in np.flatnonzero(turned | moved):
-            b = bodies[bi]
-            h = self.frames.get(b)
-            if h is None:
-                continue
+            h = self.frames[bodies[bi]]  # every placed body has its frame
             if turned[bi]:  # what the browser now has: `last`
                 send(h, "wxyz", local[bi, :4])
                 last[bi, :4] = local[bi, :4]
@@ -209,6 +206,9 @@ class BoneNodes:
             yield b
             b = self._up.get(b)
 
-    def _parent_index(self, bodies) -> np.ndarray:
+    def _arrange(self, posed_as, rows, bodies):
+        """Place `bodies` (rows `rows` of the transforms given for `posed_as`), nothing sent for them yet."""
         at = {b: i for i, b in enumerate(bodies)}
-        return np.array([at.get(self._up.get(b), -1) for b in bodies], np.int64).reshape(-1)
+        self._posed_as, self._rows, self._placed_bodies = tuple(posed_as), rows, tuple(bodies)
+        self._parent = np.array([at.get(self._up.get(b), -1) for b in bodies], np.int64).reshape(-1)
+        self._placed = np.full((len(bodies), 7), np.nan)
