@@ -32,18 +32,24 @@ def test_arenas_and_mmap_threshold_are_set_where_glibc_is():
 
 
 
+class Cycle:
+    pass
+
+
 def test_what_survives_a_give_back_is_frozen_and_tabs_open_skip_it():
     import gc
+    import weakref
 
     try:
         memory.give_back()  # everything collected, the survivors frozen: later collections skip them
         assert gc.get_freeze_count() > 0
-        cycle = []
-        cycle.append(cycle)
-        ref = id(cycle)
+        cycle = Cycle()
+        cycle.me = cycle
+        gone = weakref.ref(cycle)  # not its id: a freed address is soon another object's (a flaky check once)
+        gc.freeze()  # frozen: a plain collection skips it
         del cycle
         memory.give_back()  # the frozen objects are collected too
-        assert ref not in map(id, gc.get_objects())
+        assert gone() is None
     finally:
         gc.unfreeze()
     calls = []  # (its own work: a Later another test's server left running calls the real give_back, not this)
