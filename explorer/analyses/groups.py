@@ -44,6 +44,11 @@ def model_muscle(name: str, muscles) -> str | None:
     return None
 
 
+def names_known(names, muscles) -> bool:
+    """Every name is a muscle among `muscles` or a group with a member among them (a strength what-if's keys)."""
+    return all(any(m in muscles for m in GROUPS.get(k, (k,))) for k in names)
+
+
 def groups_for(muscles: list[str]) -> dict[str, list[str]]:
     """The groups with at least one member among `muscles`, each listing only those members."""
     have = set(muscles)

@@ -20,6 +20,7 @@ import ctypes
 import ctypes.util
 import gc
 import logging
+import os
 import threading
 import time
 
@@ -59,17 +60,24 @@ def keep_inherited_frozen() -> None:
     _inherited_frozen = True
 
 
+# One give_back at a time: another thread's, between its unfreeze and its freeze, would find nothing frozen. A fork
+# while one runs (a room's worker) leaves the child a released lock.
+GIVING_BACK = threading.Lock()
+os.register_at_fork(after_in_child=lambda: globals().update(GIVING_BACK=threading.Lock()))
+
+
 def give_back() -> None:
     """Collect unreachable objects (the frozen ones too, except in a worker that keeps its parent's frozen),
     freeze the survivors, then return free heap pages to the system."""
-    if _inherited_frozen:
-        gc.collect()  # the permanent generation (the parent's) is not walked; the worker's own objects stay unfrozen
-    else:
-        gc.unfreeze()
-        gc.collect()
-        gc.freeze()
-    if _LIBC is not None:
-        _LIBC.malloc_trim(0)
+    with GIVING_BACK:
+        if _inherited_frozen:
+            gc.collect()  # the permanent generation (the parent's) is not walked; the worker's own objects stay unfrozen
+        else:
+            gc.unfreeze()
+            gc.collect()
+            gc.freeze()
+        if _LIBC is not None:
+            _LIBC.malloc_trim(0)
 
 
 GIVE_BACK_AFTER_S = (1.0, 3.0, 10.0)

@@ -6,7 +6,6 @@ import errno
 import logging
 import socket
 import threading
-from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import viser
@@ -15,6 +14,7 @@ import explorer
 from explorer.app import bone_nodes, memory, uploads, validation, viser_door
 from explorer.app.cache import Caches
 from explorer.app.tab import Tab
+from explorer.app.updates import Updates
 from explorer.app.view_geometry import INITIAL_CAMERA
 from explorer.teaching.classroom import Classroom
 
@@ -74,7 +74,7 @@ class App:
         self.lesson = lesson  # --lesson: loaded in every new tab
         self.classroom = classroom if classroom is not None else Classroom(code, presenter_from_loopback=presenter)
         self.timing: list[float] = []
-        self._pool = ThreadPoolExecutor(UPDATE_WORKERS, thread_name_prefix="update")
+        self._updates = Updates(UPDATE_WORKERS)
         viser_door.check_version()  # before anything else: viser outside the tested range is refused by name
         viser_door.share_prop_hints()
         if share_port:
@@ -120,7 +120,7 @@ class App:
         with self._tabs_lock:
             self._building += 1
         try:
-            tab = Tab(client, self.caches, self.model, self.exports_dir, self._pool.submit, self.timing, self.trial,
+            tab = Tab(client, self.caches, self.model, self.exports_dir, self._updates.submit, self.timing, self.trial,
                       self.grf, self.classroom, self.lesson, self._address(cid), session=self.session)
         except Exception as e:  # noqa: BLE001
             with self._tabs_lock:
@@ -170,6 +170,7 @@ class App:
         return viser_door.remote_address(self.server, client_id)
 
     def stop(self):
+        self._trim.cancel()  # a stopped server collects nothing more
         self.classroom.close()
         self.server.stop()
-        self._pool.shutdown(wait=False, cancel_futures=True)
+        self._updates.shutdown(wait=False, cancel_futures=True)

@@ -7,8 +7,9 @@ methods below and listen to named changes: "view" (a new `View`: the scene, live
 state itself: the sliders), "model", "options", "grid", "trial", "frame", "strength", "quantity", "selected",
 "display", "contributions"; state_teaching's.
 
-Many tabs on one small server: a burst of slider moves computes only the newest pending posture (latest wins),
-one computation per tab at a time on the server's shared pool, no lock held while listeners draw. No viser here."""
+Many tabs on one small server: a burst of slider moves computes only the newest pending posture (latest wins), one
+computation per tab at a time on the server's update threads (app/updates: the postures of the tabs waiting at once
+are evaluated in one call), no lock held while listeners draw. No viser here."""
 
 from __future__ import annotations
 
@@ -22,11 +23,12 @@ from dataclasses import dataclass
 import numpy as np
 
 import explorer
-from explorer.analyses.groups import GROUPS, model_muscle
+from explorer.analyses.groups import model_muscle, names_known
 from explorer.analyses.quantities import QUANTITIES, Quantity, any_quantity
 from explorer.app.state_contributions import TrialContributions
 from explorer.app.state_session import SessionMixin
 from explorer.app.state_teaching import TeachingMixin
+from explorer.app.updates import thread_runner
 from explorer.figures.colors import symmetric_limit
 
 log = logging.getLogger("explorer.app")
@@ -61,10 +63,6 @@ class View:
 
 def default_muscle(muscles):
     return model_muscle("rect_fem_r", muscles) or muscles[0]
-
-
-def thread_runner(fn):
-    threading.Thread(target=fn, daemon=True).start()
 
 
 class TabState(TeachingMixin, SessionMixin):
@@ -147,7 +145,7 @@ class TabState(TeachingMixin, SessionMixin):
             self.muscles = list(res.muscles)
             if self.selected not in self.muscles:
                 self.selected = default_muscle(self.muscles)
-            self.strength = None if self.strength and not _strength_ok(self.strength, self.muscles) else self.strength
+            self.strength = None if self.strength and not names_known(self.strength, self.muscles) else self.strength
         self._notify("model", model)
         self._start_grid()
         self._request()
@@ -173,7 +171,7 @@ class TabState(TeachingMixin, SessionMixin):
         if not np.isfinite(percent) or percent < -100:
             raise explorer.InputError(f"strength change {percent}%: use a finite value >= -100")
         s = {group: 1.0 + percent / 100.0} if percent != 0 else None
-        if s and not _strength_ok(s, self.muscles):
+        if s and not names_known(s, self.muscles):
             raise explorer.InputError(f"strength: {group!r} is neither a muscle of this model nor a group in it")
         self.strength = s
         self._notify("strength", s)
@@ -224,13 +222,19 @@ class TabState(TeachingMixin, SessionMixin):
         return None if t is None else self._trial_res[1]
 
     def _evaluate(self, cache, options, theta0, posture):
-        key = (cache, options, theta0, posture)
-        hit = self._res
-        if hit is not None and hit[0] == key:
-            return hit[1]
-        res = explorer.evaluate(cache.model, [[theta0, *posture]], options=options)
+        key, hit = (cache, options, theta0, posture), self._res
+        if hit is None or hit[0] != key:
+            self._res = hit = (key, explorer.evaluate(cache.model, [[theta0, *posture]], options=options))
+        return hit[1]
+
+    def wanted_evaluation(self):
+        """(cache, options, theta0, posture) the next draw evaluates, None if at hand (app/updates evaluates it)."""
+        with self._lock:
+            key = (self.cache, self.options, self.theta0, self.posture)
+        return None if self.closed or (self._res is not None and self._res[0] == key) else key
+
+    def take_evaluation(self, key, res):
         self._res = (key, res)
-        return res
 
     # ------------------------------------------------------------ the update path (coalesced, latest wins)
     def _inputs(self):
@@ -314,7 +318,3 @@ class TabState(TeachingMixin, SessionMixin):
                     return True
             time.sleep(0.005)
         return False
-
-
-def _strength_ok(strength, muscles):
-    return all(any(m in muscles for m in GROUPS.get(k, (k,))) for k in strength)

@@ -6,6 +6,7 @@ arms -> the 4-link model at that posture -> M, J, R -> M^-1 R and J M^-1 R.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 
@@ -170,6 +171,34 @@ def evaluate(model: Model | CompiledModel, postures, pivot: str = "B", bilateral
                                                    None if wrapped is None else wrapped + shift3[:, None]),
     )
     return res
+
+
+# The Result's fields that hold one row per posture (the others describe the model, the muscles and the options).
+PER_POSTURE = ("postures", "opensim_angles", "coordinates", "valid", "out_of_range", "lengths", "moment_arms", "mass_matrix",
+               "com_jacobian", "generalized_forces", "joint_potentials", "task_potentials", "com", "foot_position")
+PLANAR_PER_POSTURE = ("joints", "link_com", "link_inertia", "heel", "toe", "b_point", "shift")
+
+
+def take(res: Result, rows) -> Result:
+    """The Result of some of its postures (`rows`: a slice, or indices into its N), as `evaluate` of those postures
+    alone returns it: each posture's numbers depend on that posture only, so several postures evaluated in one call
+    (its fixed costs paid once) give each its own Result. A slice's arrays are views of the batch's."""
+    if not isinstance(rows, slice):
+        rows = np.atleast_1d(np.asarray(rows, dtype=np.intp))
+    pm = res.planar
+    pm = _with(pm, {f: getattr(pm, f)[rows] for f in PLANAR_PER_POSTURE})
+    pool = distinct_poses.PosePool.of(np.take(res.body_poses.pool, res.body_poses.rows[rows], axis=0))
+    placed = None if res.placed_paths is None else tuple(None if a is None else a[rows] for a in res.placed_paths)
+    return _with(res, {f: getattr(res, f)[rows] for f in PER_POSTURE} | {"planar": pm, "body_poses": pool,
+                                                                          "placed_paths": placed})
+
+
+def _with(obj, changes: dict):
+    """dataclasses.replace for these frozen dataclasses (no __post_init__), at a fifth of its cost: the fields
+    copied, then `changes`; what was derived and kept on `obj` (memo.per_instance) is not carried over."""
+    new = object.__new__(type(obj))
+    new.__dict__.update({f.name: obj.__dict__[f.name] for f in dataclasses.fields(obj)} | changes)
+    return new
 
 
 def evaluate_batches(model: Model, postures, chunk: int = 10_000, pivot: str = "B", bilateral: bool = False,

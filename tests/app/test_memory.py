@@ -78,18 +78,22 @@ def test_a_forked_worker_keeps_what_its_parent_froze():
     import gc
     import multiprocessing
 
-    gc.freeze()
-    try:
-        ctx = multiprocessing.get_context("fork")
-        got = {}
-        for keep in (True, False):
-            q = ctx.SimpleQueue()
-            p = ctx.Process(target=_frozen_after_give_back, args=(q, keep))
-            p.start()
-            got[keep] = q.get()
-            p.join(30)
-    finally:
-        gc.unfreeze()
+    from explorer.app import memory
+
+    ctx = multiprocessing.get_context("fork")
+    got = {}
+    for keep in (True, False):
+        with memory.GIVING_BACK:  # no other thread's give_back unfreezes what this froze before the fork
+            gc.collect()  # no garbage among what is frozen: the child's collection of it would be counted against it
+            gc.freeze()
+            try:
+                q = ctx.SimpleQueue()
+                p = ctx.Process(target=_frozen_after_give_back, args=(q, keep))
+                p.start()
+            finally:
+                gc.unfreeze()
+        got[keep] = q.get()
+        p.join(30)
     before, after, _ = got[True]
     assert before > 0 and after == before  # nothing unfrozen, nothing of the worker's frozen
     before, after, _ = got[False]

@@ -77,6 +77,7 @@ def test_the_state_has_no_viser_and_only_it_evaluates():
         if name == "explorer.app.state":
             assert "import viser" not in text and "from viser" not in text
         # the cache: the shared, read-only grid of every tab; uploads: a child process refuses an uploaded model
-        # that does not evaluate at the paper's seated posture, before any tab holds it
-        elif name not in ("explorer.app.cache", "explorer.app.uploads"):
+        # that does not evaluate at the paper's seated posture, before any tab holds it; updates: the update threads
+        # evaluate the postures the waiting tabs' states want in one call, and hand each state its own
+        elif name not in ("explorer.app.cache", "explorer.app.uploads", "explorer.app.updates"):
             assert "explorer.evaluate(" not in text and "evaluate(" not in text.replace("evaluate_many(", ""), name

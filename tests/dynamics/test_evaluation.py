@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import explorer
-from explorer.dynamics import grid, posture
+from explorer.dynamics import evaluation, grid, posture
 from explorer.dynamics import sagittal_model as sagittal
 from explorer.dynamics.evaluation import GROUPED_FROM
 from explorer.figures import muscle_paths
@@ -134,3 +134,57 @@ def test_drawn_paths_of_a_wrapping_model_carry_the_tangent_points():
     g = explorer.evaluate(explorer.load_model("gait2354"), [[0.0, 100.0, -100.0, 0.0]])
     points, start = muscle_paths.drawn_paths(g)
     assert np.array_equal(points, muscle_paths.path_points(g)) and np.array_equal(start, g.path_start)
+
+
+def _same_result(a, b, tol):
+    """Every field of two Results equal: arrays within tol (NaN where the other has NaN), the rest equal."""
+    import dataclasses
+
+    for f in dataclasses.fields(a):
+        x, y = getattr(a, f.name), getattr(b, f.name)
+        if f.name in ("planar", "body_poses", "compiled"):
+            continue  # compared through what they give below (the compiled model is the same object)
+        if isinstance(x, np.ndarray):
+            assert x.shape == y.shape and np.allclose(x, y, atol=tol, rtol=0, equal_nan=True), f.name
+        elif f.name == "placed_paths":
+            assert (x is None) == (y is None), f.name
+            for u, v in zip(x or (), y or ()):
+                assert (u is None and v is None) or np.allclose(u, v, atol=tol, rtol=0, equal_nan=True), f.name
+        else:
+            assert x == y, f.name
+    assert a.compiled is b.compiled
+    for f in dataclasses.fields(a.planar):
+        x, y = getattr(a.planar, f.name), getattr(b.planar, f.name)
+        assert np.allclose(x, y, atol=tol, rtol=0) if isinstance(x, np.ndarray) else x == y, f.name
+    assert np.allclose(a.body_transforms, b.body_transforms, atol=tol, rtol=0)
+    assert np.allclose(a.path_points, b.path_points, atol=tol, rtol=0, equal_nan=True)
+
+
+@pytest.mark.parametrize("name", ["gait2354", "LaiUhlrich2022"])
+def test_take_gives_each_posture_what_its_own_evaluation_gives(name):
+    """Postures evaluated together, then taken one by one (the server's shared update), equal each posture
+    evaluated alone: every field, the body transforms and the drawn paths (LaiUhlrich2022's wrap too)."""
+    model = explorer.compiled_model(explorer.load_model(name))
+    p = random_postures(6, seed=3, wide=True)
+    p[:, 0] = [-5, 0, 3, 0, 0, 8]  # theta0 too
+    together = explorer.evaluate(model, p)
+    for i in range(len(p)):
+        alone = explorer.evaluate(model, p[i:i + 1])
+        _same_result(evaluation.take(together, slice(i, i + 1)), alone, 1e-12)
+        _same_result(evaluation.take(together, [i]), alone, 1e-12)
+    both = evaluation.take(together, [4, 1])
+    _same_result(both, explorer.evaluate(model, p[[4, 1]]), 1e-12)
+
+
+def test_take_knows_every_per_posture_field(gait2354):
+    """A Result field with one row per posture that `take` does not slice would hand a tab the whole batch's rows:
+    every array field whose first axis follows N is listed (checked at two N, so a model-sized axis is not)."""
+    import dataclasses
+
+    def per_posture(cls, a, b):
+        return {f.name for f in dataclasses.fields(cls) if isinstance(getattr(a, f.name), np.ndarray)
+                and getattr(a, f.name).shape[:1] != getattr(b, f.name).shape[:1]}
+
+    a, b = explorer.evaluate(gait2354, random_postures(3)), explorer.evaluate(gait2354, random_postures(5))
+    assert per_posture(explorer.Result, a, b) == set(evaluation.PER_POSTURE)
+    assert per_posture(type(a.planar), a.planar, b.planar) == set(evaluation.PLANAR_PER_POSTURE)
