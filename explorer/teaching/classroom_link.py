@@ -9,6 +9,11 @@ the hub's own mailboxes do: a slow follower skips to the newest view, and nothin
 
 Who presents is known in every worker without asking (each posture update of every tab asks): the link
 sends it to all workers whenever it changes, before it answers the call that changed it.
+
+Each worker's messages go out through an `_Outbox` sent by a thread of its own: a worker that stops reading its
+pipe while alive holds up only its own deliveries, never the hub's lock, the other workers' answers or the hub's
+delivery thread; and while it does not read, its newest presenter, view and status per tab replace the older
+ones waiting, so its outbox stays bounded.
 Plain Python over `multiprocessing` connections (pickled frozen dataclasses and polls), no GUI.
 """
 
@@ -18,7 +23,9 @@ import logging
 import os
 import socket
 import threading
+from collections import deque
 from concurrent.futures import Future, ThreadPoolExecutor
+from multiprocessing.reduction import ForkingPickler
 
 from explorer.teaching.classroom import Classroom, deliver, wait_drained
 
@@ -36,27 +43,23 @@ class HubLink:
     def __init__(self, hub: Classroom):
         self.hub = hub
         self._lock = threading.RLock()  # one call at a time: the presenter broadcast then precedes each answer
-        self._pipes: dict[int, tuple[object, threading.Lock]] = {}
+        self._pipes: dict[int, _Outbox] = {}
         self._presenter = None
 
     def attach(self, worker: int, conn) -> threading.Thread:
         """Serve worker `worker` on connection `conn` until it closes (the worker's tabs then leave)."""
         with self._lock:
-            self._pipes[worker] = (conn, threading.Lock())
+            self._pipes[worker] = _Outbox(conn, worker)
             self._send(worker, ("presenter", self._presenter))
         t = threading.Thread(target=self._serve, args=(worker, conn), daemon=True, name=f"hub-link-{worker}")
         t.start()
         return t
 
     def _send(self, worker, msg) -> None:
-        conn, lock = self._pipes.get(worker, (None, None))
-        if conn is None:
-            return
-        try:
-            with lock:
-                conn.send(msg)
-        except (OSError, EOFError, ValueError):  # that worker is gone; its tabs leave when its reader stops
-            pass
+        """Queue `msg` for the worker (pickled here: one that cannot be pickled raises in the caller)."""
+        box = self._pipes.get(worker)
+        if box is not None:
+            box.put(msg)
 
     def _serve(self, worker, conn):
         while True:
@@ -107,10 +110,69 @@ class HubLink:
     def detach(self, worker: int) -> None:
         """Worker `worker` stopped: its tabs leave the classroom (a presenter among them ends the session)."""
         with self._lock:
-            self._pipes.pop(worker, None)
+            box = self._pipes.pop(worker, None)
+            if box is not None:
+                box.close()
             for key in [k for k in self.hub.members() if isinstance(k, tuple) and k[0] == worker]:
                 self.hub.leave_classroom(key)
             self._broadcast_presenter()
+
+
+LATEST_ONLY = ("presenter", "view", "status")  # deliveries of which only the newest matters (per tab)
+
+
+class _Outbox:
+    """What the hub sends one worker, in order, by a thread of its own. A waiting presenter, or a waiting view or
+    status of one tab, is replaced in its place by a newer one; answers all go. `waiting` counts what is queued."""
+
+    def __init__(self, conn, worker: int):
+        self._conn, self._cv = conn, threading.Condition()
+        self._queue: deque = deque()  # pickled answers (bytes), or the key of a latest-only delivery
+        self._latest: dict = {}  # key -> the pickled newest delivery of that key, while it waits
+        self._closed = False
+        threading.Thread(target=self._send_all, daemon=True, name=f"hub-outbox-{worker}").start()
+
+    @property
+    def waiting(self) -> int:
+        return len(self._queue)
+
+    def put(self, msg) -> None:
+        data = bytes(ForkingPickler.dumps(msg))
+        key = ((msg[0],) if msg[0] == "presenter" else msg[:2]) if msg[0] in LATEST_ONLY else None
+        with self._cv:
+            if self._closed:
+                return
+            if key is None:
+                self._queue.append(data)
+            elif key in self._latest:
+                self._latest[key] = data  # the waiting one is replaced where it waits
+                return
+            else:
+                self._latest[key] = data
+                self._queue.append(key)
+            self._cv.notify()
+
+    def close(self) -> None:
+        with self._cv:
+            self._closed = True
+            self._queue.clear()
+            self._latest.clear()
+            self._cv.notify()
+
+    def _send_all(self):
+        while True:
+            with self._cv:
+                while not self._queue and not self._closed:
+                    self._cv.wait()
+                if self._closed:
+                    return
+                item = self._queue.popleft()
+                data = item if isinstance(item, bytes) else self._latest.pop(item)
+            try:
+                self._conn.send_bytes(data)
+            except (OSError, EOFError, ValueError):  # that worker is gone; its tabs leave when its reader stops
+                self.close()
+                return
 
 
 class _Mailbox:

@@ -132,3 +132,37 @@ def test_an_answer_that_cannot_cross_comes_back_as_its_text(room, monkeypatch):
     with pytest.raises(RuntimeError, match="pick: .*no pick"):
         w0.pick(0, "soleus_r")
     assert w0.claim(0, "ABC234")  # the pipe still serves the next call
+
+
+def test_a_worker_that_stops_reading_holds_up_nobody_and_its_outbox_stays_bounded():
+    """A worker alive but not reading its pipe (stuck): its tabs follow the presenter, who publishes far more
+    than a pipe holds. The other worker's calls are still answered, its follower gets the newest view, and the
+    stuck worker's waiting deliveries are its newest per tab, not every view."""
+    hub = Classroom(code="ABC234")
+    link = HubLink(hub)
+    stuck_front, stuck_back = multiprocessing.Pipe(duplex=True)
+    link.attach(0, stuck_front)
+    front, back = multiprocessing.Pipe(duplex=True)
+    link.attach(1, front)
+    w1 = RemoteClassroom(back, 1, hub.code)
+    try:
+        for key in range(20):  # the stuck worker's 20 tabs join and follow: their calls' answers are never read
+            stuck_back.send(("call", 2 * key, "join", (key, "10.0.0.9", f"stuck-{key}")))
+            stuck_back.send(("call", 2 * key + 1, "follow", (key,)))
+        assert wait_for(lambda: len([k for k in hub.members() if k[0] == 0]) == 20)
+        teacher, student = Tab(w1, 0), Tab(w1, 1)
+        assert w1.claim(0, "ABC234") and w1.follow(1)
+        big = SharedView(posture=(0.0, -1.0, 90.0, -90.0, 0.0), caption="x" * 4000)  # 20 x 4 kB a view
+        t0 = time.monotonic()
+        for t1 in range(-40, 1):
+            w1.publish(0, SharedView(posture=(0.0, float(t1), 90.0, -90.0, 0.0), caption=big.caption))
+        assert time.monotonic() - t0 < 10  # 41 calls answered: never held up by the stuck pipe
+        assert wait_for(lambda: student.views and student.views[-1].posture[1] == 0.0)
+        assert w1.status(1) is not None  # and later calls too
+        box = link._pipes[0]
+        assert box.waiting <= 20 * 2 + 40 + 1  # at most a view and a status per tab, the 40 answers, the presenter
+    finally:
+        stuck_back.close()  # the stuck worker dies: its outbox's blocked send ends, the link detaches it
+        assert wait_for(lambda: 0 not in link._pipes)
+        w1.close()
+        hub.close()
