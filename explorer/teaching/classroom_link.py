@@ -123,18 +123,14 @@ LATEST_ONLY = ("presenter", "view", "status")  # deliveries of which only the ne
 
 class _Outbox:
     """What the hub sends one worker, in order, by a thread of its own. A waiting presenter, or a waiting view or
-    status of one tab, is replaced in its place by a newer one; answers all go. `waiting` counts what is queued."""
+    status of one tab, is replaced in its place by a newer one; answers all go. `waiting`: what is queued."""
 
     def __init__(self, conn, worker: int):
-        self._conn, self._cv = conn, threading.Condition()
+        self._conn, self._cv, self._closed = conn, threading.Condition(), False
         self._queue: deque = deque()  # pickled answers (bytes), or the key of a latest-only delivery
         self._latest: dict = {}  # key -> the pickled newest delivery of that key, while it waits
-        self._closed = False
+        self.waiting = self._queue.__len__
         threading.Thread(target=self._send_all, daemon=True, name=f"hub-outbox-{worker}").start()
-
-    @property
-    def waiting(self) -> int:
-        return len(self._queue)
 
     def put(self, msg) -> None:
         data = bytes(ForkingPickler.dumps(msg))

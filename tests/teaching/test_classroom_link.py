@@ -160,7 +160,7 @@ def test_a_worker_that_stops_reading_holds_up_nobody_and_its_outbox_stays_bounde
         assert wait_for(lambda: student.views and student.views[-1].posture[1] == 0.0)
         assert w1.status(1) is not None  # and later calls too
         box = link._pipes[0]
-        assert box.waiting <= 20 * 2 + 40 + 1  # at most a view and a status per tab, the 40 answers, the presenter
+        assert box.waiting() <= 20 * 2 + 40 + 1  # at most a view and a status per tab, the 40 answers, the presenter
     finally:
         stuck_back.close()  # the stuck worker dies: its outbox's blocked send ends, the link detaches it
         assert wait_for(lambda: 0 not in link._pipes)
