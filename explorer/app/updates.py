@@ -1,9 +1,9 @@
 """Every tab's posture updates, on the server's few update threads; the postures waiting at once are evaluated
 in one call.
 
-One posture's `evaluate` costs about what twenty cost in one call (cold caches, as they are between two tabs'
-updates: 0.96 ms for one posture, 0.66 ms for twenty): its time is Python's and numpy's fixed costs, paid once
-per call, not arithmetic. So while many tabs move, an update thread takes the tabs waiting (at most BATCH),
+Twenty postures cost about what one costs in one `evaluate` call, with cold caches as they are between two
+tabs' updates (scripts/bench_together.py: 0.3-0.7 ms for one, 0.4-0.8 ms for twenty): its time is Python's and
+numpy's fixed costs, paid once per call, not arithmetic. So while many tabs move, an update thread takes the tabs waiting (at most BATCH),
 evaluates their postures in one call per model and options, hands each tab its own Result
 (`evaluation.take`: the same numbers as its own call), then draws them one by one. A tab alone is evaluated as
 before, by its own update.
