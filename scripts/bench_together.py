@@ -6,7 +6,8 @@
 Why the server evaluates the waiting tabs' postures together (app/updates.py): for N = 1, 2, 5, 10, 20, 50
 random postures inside Table 1, each call made after 64 MB of memory were touched (the CPU caches flushed, as
 the other tabs' work flushes them), prints the median time of the call and per posture; then the same for one
-posture in a tight loop (caches warm), the figure `explorer bench` prints.
+posture in a tight loop (caches warm), the figure `explorer bench` prints; and what handing each tab its own
+Result from a shared call costs (`evaluation.take`).
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ import time
 import numpy as np
 
 import explorer
+from explorer.dynamics.evaluation import take
 
 
 def main(argv=None):
@@ -39,6 +41,13 @@ def main(argv=None):
             times.append(time.perf_counter() - t)
         t = float(np.median(times[5:]))
         print(f"  N = {n:2d}: {1e3 * t:6.3f} ms a call, {1e3 * t / n:6.3f} ms a posture")
+    res = explorer.evaluate(model, np.column_stack([np.zeros(20), np.linspace(-40, 0, 20), np.full(20, 90.0),
+                                                    np.full(20, -90.0), np.zeros(20)]))
+    t = time.perf_counter()
+    for _ in range(50):
+        for i in range(20):
+            take(res, [i])
+    print(f"  each tab's own Result taken from a call of 20 (evaluation.take): {1e3 * (time.perf_counter() - t) / 1000:.3f} ms")
     p = [[0.0, -10.0, 90.0, -90.0, 0.0]]
     for _ in range(20):
         explorer.evaluate(model, p)

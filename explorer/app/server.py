@@ -69,7 +69,7 @@ class App:
         self._gone: set[int] = set()  # clients that left, possibly while their tab was being built
         self._building = 0
         self._tabs_lock = threading.Lock()
-        self._trim = memory.Later()
+        self._trim, self._stopped = memory.Later(), False
         memory.limit_arenas()
         self.lesson = lesson  # --lesson: loaded in every new tab
         self.classroom = classroom if classroom is not None else Classroom(code, presenter_from_loopback=presenter)
@@ -163,14 +163,17 @@ class App:
         with self._tabs_lock:
             self._gone.discard(cid)
             self._trim.cancel()
-            self._trim = memory.give_back_later(idle=lambda: self.open_tabs() == 0)
+            if not self._stopped:  # the tabs a stopping server closes start no collection
+                self._trim = memory.give_back_later(idle=lambda: self.open_tabs() == 0)
 
     def _address(self, client_id) -> str:
         """The tab's remote IP (for --presenter: the first tab from 127.0.0.1); '' when viser does not say."""
         return viser_door.remote_address(self.server, client_id)
 
     def stop(self):
-        self._trim.cancel()  # a stopped server collects nothing more
+        with self._tabs_lock:
+            self._stopped = True  # a stopped server collects nothing more
+            self._trim.cancel()
         self.classroom.close()
         self.server.stop()
         self._updates.shutdown(wait=False, cancel_futures=True)

@@ -3,10 +3,10 @@ in one call.
 
 Twenty postures cost about what one costs in one `evaluate` call, with cold caches as they are between two
 tabs' updates (scripts/bench_together.py: 0.3-0.7 ms for one, 0.4-0.8 ms for twenty): its time is Python's and
-numpy's fixed costs, paid once per call, not arithmetic. So while many tabs move, an update thread takes the tabs waiting (at most BATCH),
-evaluates their postures in one call per model and options, hands each tab its own Result
-(`evaluation.take`: the same numbers as its own call), then draws them one by one. A tab alone is evaluated as
-before, by its own update.
+numpy's fixed costs, paid once per call, not arithmetic. So while many tabs move, an update thread takes its share
+of the tabs waiting (at most BATCH; the other threads take the rest), evaluates their postures in one call per
+model and options, hands each tab its own Result (`evaluation.take`: the numbers of its own call, to 1e-12 in the
+tests), then draws them one by one. A tab alone is evaluated as before, by its own update.
 
 A job is any callable. One that is a bound method of an object with `wanted_evaluation()` (the key of the
 evaluation its next draw needs, or None) and `take_evaluation(key, result)` (a TabState's drain) takes part in
@@ -66,8 +66,12 @@ class Updates:
                     self._cv.wait()
                 if self._stopped:
                     return
-                jobs = [self._jobs.popleft() for _ in range(min(BATCH, len(self._jobs)))]
-            evaluate_together(jobs)
+                share = min(BATCH, -(-len(self._jobs) // len(self._threads)))  # the other threads take the rest
+                jobs = [self._jobs.popleft() for _ in range(share)]
+            try:
+                evaluate_together(jobs)
+            except Exception:  # each tab then evaluates its own posture: no update is lost
+                log.exception("evaluating the waiting tabs' postures together failed")
             for fn in jobs:
                 try:
                     fn()
@@ -95,6 +99,6 @@ def evaluate_together(jobs) -> int:
         except Exception:  # noqa: BLE001 - each tab evaluates its own posture again and reports its own error
             continue
         for i, (owner, key, _) in enumerate(items):
-            owner.take_evaluation(key, take(res, slice(i, i + 1)))
+            owner.take_evaluation(key, take(res, [i]))  # copies: no tab keeps the whole batch alive
             given += 1
     return given

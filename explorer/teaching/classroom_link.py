@@ -76,7 +76,7 @@ class HubLink:
             except Exception as e:  # noqa: BLE001 - e.g. an exception that cannot be pickled: its text crosses
                 what = answer[2] if answer[0] == "err" else e
                 self._send(worker, ("err", req, RuntimeError(f"{name}: {str(what) or type(what).__name__}")))
-        self.detach(worker)
+        self.detach(worker, conn)
 
     def _call(self, worker, req, name, args):
         if name not in CALLS:
@@ -107,9 +107,11 @@ class HubLink:
             for w in list(self._pipes):
                 self._send(w, ("presenter", p))
 
-    def detach(self, worker: int) -> None:
-        """Worker `worker` stopped: its tabs leave the classroom (a presenter among them ends the session)."""
+    def detach(self, worker: int, conn=None) -> None:
+        """Worker `worker` (if `conn`: still served on it, not restarted since) stopped: its tabs leave (a presenter too)."""
         with self._lock:
+            if conn is not None and getattr(self._pipes.get(worker), "conn", None) is not conn:
+                return
             box = self._pipes.pop(worker, None)
             if box is not None:
                 box.close()
@@ -126,7 +128,7 @@ class _Outbox:
     status of one tab, is replaced in its place by a newer one; answers all go. `waiting`: what is queued."""
 
     def __init__(self, conn, worker: int):
-        self._conn, self._cv, self._closed = conn, threading.Condition(), False
+        self.conn, self._cv, self._closed = conn, threading.Condition(), False
         self._queue: deque = deque()  # pickled answers (bytes), or the key of a latest-only delivery
         self._latest: dict = {}  # key -> the pickled newest delivery of that key, while it waits
         self.waiting = self._queue.__len__
@@ -165,10 +167,9 @@ class _Outbox:
                 item = self._queue.popleft()
                 data = item if isinstance(item, bytes) else self._latest.pop(item)
             try:
-                self._conn.send_bytes(data)
+                self.conn.send_bytes(data)
             except (OSError, EOFError, ValueError):  # that worker is gone; its tabs leave when its reader stops
-                self.close()
-                return
+                return self.close()
 
 
 class _Mailbox:

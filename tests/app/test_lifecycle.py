@@ -187,3 +187,22 @@ def test_six_uploads_of_one_model_and_no_file_left(app):
     assert after - base < 150, f"six uploads of one model: {base:.0f} -> {after:.0f} MB"
     assert not [p for p in app.tmp.iterdir() if not p.name.startswith("pymp-")], "an upload left a file"
     assert os.path.isdir(app.tmp)
+
+
+def test_a_stopped_server_starts_no_collection_when_its_tabs_close(app):
+    """App.stop closes every tab: a tab's close noticed after it (viser's disconnect callbacks may still run)
+    starts no give-back timer."""
+
+    async def go():
+        c = client(app)
+        await c.connect(60)
+        assert await c.wait(lambda: c.rows is not None, 60)
+        end = time.monotonic() + 30
+        while not app.tabs and time.monotonic() < end:
+            await asyncio.sleep(0.05)
+
+    run_isolated(go())
+    cid = next(iter(app.tabs))
+    app.stop()
+    app._forget(cid)  # a disconnect handled after the stop
+    assert app._trim.thread is None or app._trim._cancel.is_set()

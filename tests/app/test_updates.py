@@ -76,6 +76,8 @@ def test_the_tabs_waiting_at_once_are_evaluated_in_one_call_each_as_alone(gait23
     for fn in jobs:
         fn()
     assert len(counted) == 1  # the drains found their posture evaluated
+    a, b = tabs[0].view.result, tabs[1].view.result
+    assert not np.shares_memory(a.path_points, b.path_points) and not np.shares_memory(a.coordinates, b.coordinates)
     for st, p in zip(tabs, postures):
         alone = explorer.evaluate(gait2354, [[0.0, *p]])
         v = st.view.result
@@ -145,3 +147,35 @@ def test_the_server_threads_draw_every_tab_of_a_burst(gait2354, counted):
     assert [st.view.result.postures[0, 1] for st in tabs] == [-float(k) for k in range(12)]
     assert max(len(p) for p in counted) >= 2 and sum(len(p) for p in counted) <= 12 + 1
     u.shutdown()
+
+
+def test_a_failing_shared_evaluation_loses_no_update_and_a_thread_takes_only_its_share(monkeypatch, caplog):
+    from explorer.app import updates
+
+    batches = []
+
+    def broken(jobs):
+        batches.append(len(jobs))
+        raise RuntimeError("broken")
+
+    monkeypatch.setattr(updates, "evaluate_together", broken)
+    u = Updates(2)
+    gate_a, gate_b, ran = threading.Event(), threading.Event(), []
+    u.submit(gate_a.wait)
+    u.submit(gate_b.wait)
+    assert wait_until(lambda: len(batches) == 2)  # each thread holds its gate
+    for k in range(20):
+        u.submit(lambda k=k: ran.append(k))
+    gate_a.set()  # one thread free, the other still busy: it takes its half of the 20, not all
+    assert wait_until(lambda: len(ran) == 20)
+    assert batches[2] == 10 and sorted(ran) == list(range(20))  # every job ran despite the failure
+    assert "evaluating the waiting tabs' postures together failed" in caplog.text
+    gate_b.set()
+    u.shutdown(wait=True)
+
+
+def wait_until(predicate, timeout=10.0):
+    end = time.monotonic() + timeout
+    while time.monotonic() < end and not predicate():
+        time.sleep(0.005)
+    return predicate()

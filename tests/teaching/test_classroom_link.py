@@ -166,3 +166,25 @@ def test_a_worker_that_stops_reading_holds_up_nobody_and_its_outbox_stays_bounde
         assert wait_for(lambda: 0 not in link._pipes)
         w1.close()
         hub.close()
+
+
+def test_a_restarted_worker_keeps_its_link_when_the_old_ones_pipe_closes():
+    """The room restarts a dead worker under the same number (detach, attach a new pipe): the old pipe's end,
+    noticed later, detaches nothing of the new worker, whose calls are still answered."""
+    hub = Classroom(code="ABC234")
+    link = HubLink(hub)
+    old_front, old_back = multiprocessing.Pipe(duplex=True)
+    link.attach(0, old_front)
+    link.detach(0)  # as the room does when it sees the worker died...
+    front, back = multiprocessing.Pipe(duplex=True)
+    link.attach(0, front)  # ... and starts it again
+    w0 = RemoteClassroom(back, 0, hub.code)
+    try:
+        old_back.close()  # the old worker's pipe closes: its link thread ends and detaches (0, its pipe) only
+        time.sleep(0.3)
+        Tab(w0, 0)
+        assert w0.claim(0, "ABC234") and hub.presenter == (0, 0)
+        assert link._pipes[0].conn is front
+    finally:
+        w0.close()
+        hub.close()
