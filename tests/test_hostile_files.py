@@ -328,3 +328,21 @@ def test_the_json_form_checks_the_names_it_uses(tmp_path, where, old, new, messa
     d[where] = json.loads(json.dumps(d[where]).replace(f'"{old}"', f'"{new}"', 1))
     f = write(tmp_path, "m.json", json.dumps(d))
     refused(ModelError, lambda: explorer.load_model(f), "m.json", message)
+
+
+@pytest.mark.parametrize("change, message", [
+    (lambda d: d["muscles"][10]["points"][3]["location"].append(0.04), r"point '[^']+' location: \[.*\] is not three numbers"),
+    (lambda d: d["bodies"][1]["mass_center"].pop(), r"Body '[^']+' mass_center: \[.*\] is not three numbers"),
+    (lambda d: d["joints"][2].update(child_offset=[[0.0, 0.0, 0.0]]), r"Joint '[^']+': \[\[0.0, 0.0, 0.0\]\] is not three"),
+    (lambda d: d["joints"][2]["axes"][0].update(axis=[0.0, 0.0, 1.0, 0.0]), r"axis: \[0.0, 0.0, 1.0, 0.0\] is not three"),
+    (lambda d: d.update(gravity=[0.0, -9.81]), r"gravity: \[0.0, -9.81\] is not three numbers"),
+], ids=["point", "mass centre", "offset", "axis", "gravity"])
+def test_the_json_form_refuses_a_vector_of_another_length(tmp_path, change, message):
+    """A location of four numbers (found by the fuzz script: a ValueError deep in the muscle paths before), a
+    mass centre of two, a nested offset: refused naming the file, the element and what is wrong."""
+    import json
+
+    d = json.loads((fuzzing.ASSETS / "models" / "gait2354.json").read_text())
+    change(d)
+    f = write(tmp_path, "m.json", json.dumps(d))
+    refused(ModelError, lambda: explorer.load_model(f), "m.json", message)

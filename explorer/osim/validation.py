@@ -46,6 +46,12 @@ def validate(model: Model) -> Model:
             if a.size and np.abs(a).max() > limit:
                 raise ModelError(f"{src}: {where}: {_shown(a)} {unit}, beyond the +-{limit:g} {unit} of any body")
 
+    def three(where: str, *values) -> None:
+        """x y z: three numbers each (a JSON form's location may hold two, four or a list of lists)."""
+        for v in values:
+            if np.shape(v) != (3,):
+                raise ModelError(f"{src}: {where}: {str(np.asarray(v).tolist())[:60]} is not three numbers (x y z)")
+
     def function(where: str, f) -> None:
         """Every number a function holds finite; those its file states (knots, coefficients, values, scales)
         bounded: a fitted spline's own coefficients may be larger where its knots are close."""
@@ -53,14 +59,17 @@ def validate(model: Model) -> Model:
         bounded(where, MAX_FUNCTION, "(rad or m)", *_function_numbers(f, _STATED))
 
     bounded("gravity", MAX_GRAVITY, "m/s^2", model.gravity)
+    three("gravity", model.gravity)
     for b in model.bodies.values():
         where = f"Body {b.name!r}"
         bounded(f"{where} mass", MAX_MASS_KG, "kg", b.mass)
         bounded(f"{where} mass_center", MAX_LENGTH_M, "m", b.mass_center)
+        three(f"{where} mass_center", b.mass_center)
         bounded(f"{where} inertia", MAX_INERTIA, "kg m^2", b.inertia)
         for w in b.wrap_objects:
             bounded(f"{where} wrap object {w.name!r}", MAX_LENGTH_M, "m", w.radius, w.length, w.translation)
             finite(f"{where} wrap object {w.name!r}", w.rotation)
+            three(f"{where} wrap object {w.name!r}", w.translation, w.rotation)
         if b.mass < 0:
             raise ModelError(f"{src}: {where}: mass {b.mass:g} kg, must not be negative")
         inertia = np.asarray(b.inertia, dtype=float)
@@ -83,8 +92,10 @@ def validate(model: Model) -> Model:
     for j in model.joints:
         bounded(f"Joint {j.name!r} offset", MAX_LENGTH_M, "m", j.parent_offset, j.child_offset)
         finite(f"Joint {j.name!r}", j.parent_orientation, j.child_orientation)
+        three(f"Joint {j.name!r}", j.parent_offset, j.child_offset, j.parent_orientation, j.child_orientation)
         for a in j.axes:
             finite(f"Joint {j.name!r} {a.name}", a.axis)
+            three(f"Joint {j.name!r} {a.name} axis", a.axis)
             function(f"Joint {j.name!r} {a.name} function", a.function)
     for k in model.constraints:
         bounded(f"Constraint {k.name!r} scale_factor", MAX_FUNCTION, "(a factor)", k.scale_factor)
@@ -98,6 +109,7 @@ def validate(model: Model) -> Model:
             finite(f"{where} {name}", value)
         for p in m.points:
             bounded(f"{where} point {p.name!r}", MAX_LENGTH_M, "m", p.location)
+            three(f"{where} point {p.name!r} location", p.location)
             finite(f"{where} point {p.name!r}", *(p.condition[1:] if p.condition else ()))
             for _, f in p.moving or ():
                 function(f"{where} point {p.name!r} function", f)
