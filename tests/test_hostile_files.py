@@ -14,6 +14,7 @@ import zipfile
 import zlib
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 import explorer
@@ -346,3 +347,24 @@ def test_the_json_form_refuses_a_vector_of_another_length(tmp_path, change, mess
     change(d)
     f = write(tmp_path, "m.json", json.dumps(d))
     refused(ModelError, lambda: explorer.load_model(f), "m.json", message)
+
+
+@pytest.mark.parametrize("axis", [[0.0, 0.0, 2.0], [0.0, 0.0, 1e308], [0.0, 0.0, 3e-290]],
+                         ids=["twice", "1e308", "tiny"])
+def test_a_json_form_joint_axis_of_any_length_is_its_direction(tmp_path, axis):
+    """The hip's flexion axis written at another length (a JSON form's axis was used as written: a rotation
+    that was not one; at 1e308 its norm overflowed): read as the .osim reader reads an axis, its direction,
+    with the same potentials as the bundled model and no warning."""
+    import json
+    import warnings
+
+    d = json.loads((fuzzing.ASSETS / "models" / "gait2354.json").read_text())
+    assert d["joints"][1]["name"] == "hip_r" and d["joints"][1]["axes"][0]["axis"] == [0.0, 0.0, 1.0]
+    d["joints"][1]["axes"][0]["axis"] = axis
+    f = write(tmp_path, "m.json", json.dumps(d))
+    posture = [[0.0, -20.0, 80.0, -100.0, 5.0]]
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        got = explorer.evaluate(explorer.load_model(f), posture)
+    want = explorer.evaluate(explorer.load_model("gait2354"), posture)
+    assert np.allclose(got.task_potentials, want.task_potentials, rtol=1e-12, atol=1e-15)

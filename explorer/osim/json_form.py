@@ -30,6 +30,20 @@ def _arr(v):
     return np.asarray(v, dtype=float)
 
 
+def _direction(v):
+    """A joint axis as the .osim reader keeps it, a unit vector: a file's [0, 0, 2] or [-1e308, 0, 0] (whose norm
+    would overflow) is its direction. A unit axis, as to_json writes it, is kept bit for bit; a zero, non-finite
+    or malformed one is left for `validate` to refuse by name (its check for a zero axis included)."""
+    a = _arr(v)
+    largest = float(np.abs(a).max()) if a.ndim == 1 and a.size else 0.0
+    if not np.isfinite(largest) or largest == 0:
+        return a
+    if 1e-100 < largest < 1e100 and abs(float(np.linalg.norm(a)) - 1.0) <= 1e-12:
+        return a
+    a = a / largest  # its largest component 1: the norm neither overflows nor underflows
+    return a / np.linalg.norm(a)
+
+
 def to_json(model: Model) -> dict:
     def axis(a: TransformAxis):
         return {"name": a.name, "coordinate": a.coordinate, "axis": a.axis.tolist(), "function": fn.to_dict(a.function)}
@@ -86,7 +100,7 @@ def from_json(d: dict, source: str) -> Model:
               for c in d["coordinates"]}
     joints = tuple(Joint(j["name"], j["parent"], j["child"], _arr(j["parent_offset"]), _arr(j["parent_orientation"]),
                          _arr(j["child_offset"]), _arr(j["child_orientation"]), tuple(j["coordinates"]),
-                         tuple(TransformAxis(a["name"], a["coordinate"], _arr(a["axis"]), fn.from_dict(a["function"]))
+                         tuple(TransformAxis(a["name"], a["coordinate"], _direction(a["axis"]), fn.from_dict(a["function"]))
                                for a in j["axes"]), j.get("held")) for j in d["joints"])
 
     def point(p):
