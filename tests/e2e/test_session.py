@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import io
 import os
-import re
 import subprocess
 import time
 import zipfile
@@ -39,7 +38,8 @@ def test_launch_with_a_session_lists_its_model_and_trials(browser_context, sessi
         wait_text(page, "Session OpenCapData_example", timeout=20000)
         text = body(page)
         assert "model LaiUhlrich2022_scaled.osim, 72.0 kg, 1.78 m; 2 trial(s): squats1.mot, STS1.mot" in text
-        assert re.search(r"STS1 \u2014 frame 1/1328", text)  # the sit-to-stand shown first
+        # the sit-to-stand shown first: its frame text comes with its Figure 4, drawn by the paced redraw
+        wait_text(page, "STS1 \u2014 frame 1/1328", timeout=30000)
         wait_text(page, "5 repetitions", timeout=30000)
         page.locator("input[role=combobox][value='STS1.mot']").click()
         page.get_by_role("option", name="squats1.mot", exact=True).click()
