@@ -37,6 +37,7 @@ def upload(page, button, path):
 def test_trial_timeline_moves_body_and_figure4_marker(page):
     open_folder(page, "Trial")
     wait_text(page, "opencap_sts_mocap")  # the default: the real motion-capture sit-to-stand
+    wait_text(page, "\u2014 frame ", timeout=30000)  # its frame text comes with its Figure 4 (the paced redraw)
     assert frame_no(page) == (1, 1328)
     wait_text(page, "momentum transfer")
     angles0, fig0 = derived_angles(page), fig4_src(page)
