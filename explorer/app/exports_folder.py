@@ -10,7 +10,7 @@ import tempfile
 import threading
 from pathlib import Path
 
-from explorer.analyses.quantities import QUANTITIES
+from explorer.analyses.quantities import QUANTITIES, TRIAL_QUANTITIES
 
 MAX_FILES = 200
 MAX_BYTES = 200 * 2**20
@@ -18,8 +18,9 @@ EXTENSIONS = ("png", "svg", "pdf", "csv")
 MOVIES = ("gif", "mp4")  # a whole trial's animation: named after the trial and the quantity
 _EXPORT = re.compile(r"^[A-Za-z0-9]+(?:_[A-Za-z0-9]+)*?(?:_t0[+-]\d+)?_t1[+-]\d+_t2[+-]\d+_t3[+-]\d+_tilt[+-]\d+"
                      r"\.(?:%s)$" % "|".join(EXTENSIONS))
-_MOVIE = re.compile(r"^[A-Za-z0-9_+\-]+_(?:%s)\.(?:%s)$" % ("|".join(q.key for q in QUANTITIES.values()),
-                                                               "|".join(MOVIES)))
+# ... coloured by a posture's quantity or by what each muscle did along the trial
+_MOVIE = re.compile(r"^[A-Za-z0-9_+\-]+_(?:%s)\.(?:%s)$" % (
+    "|".join(q.key for q in (*QUANTITIES.values(), *TRIAL_QUANTITIES.values())), "|".join(MOVIES)))
 # a trial's contributions (chart and table): named after the trial
 _TRIAL_FIGURE = re.compile(r"^[A-Za-z0-9_+\-]+_contributions\.(?:%s)$" % "|".join(EXTENSIONS))
 _lock = threading.Lock()

@@ -76,6 +76,20 @@ class TrialContributions:
         mc = self.current()
         if mc is None:
             return np.zeros(len(self._state.muscles)), 1.0
+        values, limit = self._scaled(q, mc)
+        f = int(np.clip(frame, 0, len(values) - 1))
+        return np.nan_to_num(values[f]), limit
+
+    def along(self, q: Quantity) -> tuple[np.ndarray, float]:
+        """(T, M) a TRIAL_QUANTITIES quantity at every frame of the tab's trial (0 where not computed) and the
+        trial's colour scale: what `at` gives frame by frame (a trial animation's colours). Computed first if it
+        is not yet (blocking, from a panel's worker)."""
+        mc = self.current() or self.compute()
+        values, limit = self._scaled(q, mc)
+        return np.nan_to_num(values), limit
+
+    def _scaled(self, q, mc):
+        """(T, M) the quantity with NaN where not computed, and its scale: the 98th percentile of the computed frames."""
         welded = self._state.options.welded_foot
         key = (id(mc), q.key, welded)
         hit = self._scales.get(key)
@@ -83,6 +97,4 @@ class TrialContributions:
             values = trial_values(q, mc, welded)
             hit = (mc, values, symmetric_limit(values[mc.computed]))
             self._scales = {key: hit}
-        _, values, limit = hit
-        f = int(np.clip(frame, 0, len(values) - 1))
-        return np.nan_to_num(values[f]), limit
+        return hit[1], hit[2]

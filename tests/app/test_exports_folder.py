@@ -63,5 +63,8 @@ def test_trial_animation_names():
     name = trial_export_name("my trial (1)", "support", "gif")
     assert name == "my_trial__1__support.gif" and is_export(name)
     assert not is_export("holiday.gif")  # a user's own file in the folder is never pruned
+    for key in ("support_contribution", "progression_contribution", "muscle_force"):  # coloured by what each did
+        assert is_export(trial_export_name("opencap sts", key, "mp4"))
+    assert not is_export("opencap_sts_holiday.mp4")
     with pytest.raises(ValueError):
         trial_export_name("t", "support", "exe")

@@ -83,3 +83,19 @@ def test_trial_quantities_are_named_and_refused_on_a_posture():
             q.of(None)
     with pytest.raises(InputError, match="use one of"):
         any_quantity("nothing")
+
+
+def test_along_the_trial_is_what_each_frame_shows_and_is_computed_when_asked(caches):
+    s = TabState(caches, explorer.load_model(), load_grid=False)
+    s.load_trial(tr.load_trial(tr.DEFAULT_TRIAL, model=s.model))
+    s.set_options(bilateral=True)  # not yet computed for these options: `along` computes it
+    assert s.contributions.current() is None
+    q = TRIAL_QUANTITIES["Progression contribution (trial)"]
+    values, limit = s.contributions.along(q)
+    mc = s.contributions.current()
+    assert mc is not None and mc.sides == 2.0
+    assert values.shape == (len(s.trial.time), len(s.muscles)) and np.isfinite(values).all()
+    for f in (0, *np.flatnonzero(mc.computed)[[3, 150, -1]]):
+        at, lim = s.contributions.at(q, f)
+        assert lim == limit > 0 and np.array_equal(values[f], at)
+    assert np.all(values[~mc.computed] == 0) and np.abs(values[mc.computed]).max() > 0

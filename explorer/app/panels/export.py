@@ -148,9 +148,14 @@ class ExportPanel:
         trial, q = s.trial, view.quantity
         t0 = time.perf_counter()
         res = s.evaluate_many(trial.postures, paths=True)
-        values = q.of(res, view.model, view.strength)
+        if q.trial:  # what each muscle did, frame by frame, on the trial's fixed scale (as the timeline shows it)
+            values, limit = s.contributions.along(q)
+            if len(values) != len(trial.time):
+                raise RuntimeError(f"the trial changed while {trial.name}'s animation was being prepared: export it again")
+        else:
+            values, limit = q.of(res, view.model, view.strength), view.limit
         outliner = s.cache.outliner(res.bodies, animation.ROTATION_STEP)
-        data = animation.trial_animation(res, outliner, values, view.limit, view.selected, q.label, q.unit,
+        data = animation.trial_animation(res, outliner, values, limit, view.selected, q.label, q.unit,
                                          q.scale, trial.time, trial.name, fmt, s.presentation, progress,
                                          cancel=lambda: s.closed)
         log.info("client %s: %s of %d trial frames in %.1f s", self.client.client_id, fmt, len(trial.time),
