@@ -59,17 +59,19 @@ def test_what_survives_a_give_back_is_frozen_and_tabs_open_skip_it():
     assert calls == [1]  # only once no tab is open
 
 
-def _frozen_after_give_back(q, keep):
+def _frozen_after_give_back(q, keep, parents):
     import gc
 
     from explorer.app import memory
 
-    before = gc.get_freeze_count()
     made = [[] for _ in range(1000)]  # the worker's own objects, alive
     if keep:
         memory.keep_inherited_frozen()
     memory.give_back()
-    q.put((before, gc.get_freeze_count(), len(made)))
+    # frozen = in the permanent generation, which gc.get_objects() leaves out (by identity, not by counting: garbage
+    # other threads made before the fork is collected here whatever is kept, and changes the freeze count)
+    tracked = {id(o) for o in gc.get_objects()}
+    q.put((sum(id(m) in tracked for m in made), sum(id(p) in tracked for p in parents)))
 
 
 def test_a_forked_worker_keeps_what_its_parent_froze():
@@ -82,19 +84,17 @@ def test_a_forked_worker_keeps_what_its_parent_froze():
 
     ctx = multiprocessing.get_context("fork")
     got = {}
+    parents = [[] for _ in range(100)]  # the parent's objects, frozen before the fork
     for keep in (True, False):
         with memory.GIVING_BACK:  # no other thread's give_back unfreezes what this froze before the fork
-            gc.collect()  # no garbage among what is frozen: the child's collection of it would be counted against it
             gc.freeze()
             try:
                 q = ctx.SimpleQueue()
-                p = ctx.Process(target=_frozen_after_give_back, args=(q, keep))
+                p = ctx.Process(target=_frozen_after_give_back, args=(q, keep, parents))
                 p.start()
             finally:
                 gc.unfreeze()
         got[keep] = q.get()
         p.join(30)
-    before, after, _ = got[True]
-    assert before > 0 and after == before  # nothing unfrozen, nothing of the worker's frozen
-    before, after, _ = got[False]
-    assert after >= before + 1000  # the default: the survivors, the worker's own too, frozen again
+    assert got[True] == (1000, 0)  # the worker's own stay unfrozen; the parent's stay frozen
+    assert got[False] == (0, 0)  # the default: the survivors, the worker's own too, frozen again
