@@ -4,8 +4,9 @@ maximum contribution = potential x F_max x f_L(l~) x cos(alpha), with a rigid te
 length follows from the path length, the tendon slack length and a constant-width pennation model
 (OpenSim's MuscleFixedWidthPennationModel), and f_L is the muscle class's active force-length
 curve: Thelen 2003's exp(-(l~ - 1)^2 / KshapeActive), or Millard 2012's ActiveForceLengthCurve
-(five quintic Bezier corners, `millard_active_force_length`). All of that is checked against
-OpenSim in tests/test_capacity.py.
+(five quintic Bezier corners, `millard_active_force_length`), as a rigid-tendon Millard muscle holds it
+(`active_force_length_curve`: its minimum value 0). All of that is checked against OpenSim in
+tests/analyses/test_capacity.py.
 
 The set of COM accelerations all muscles together can produce with activations in [0, 1] is the
 Minkowski sum of the segments [0, c_i]: a zonotope in the sagittal plane.
@@ -13,6 +14,7 @@ Minkowski sum of the segments [0, c_i]: a zonotope in the sagittal plane.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -123,6 +125,16 @@ def millard_active_force_length(params: ActiveForceLength, normalized: np.ndarra
     return out.reshape(x.shape)
 
 
+def active_force_length_curve(m: Muscle) -> ActiveForceLength:
+    """A Millard 2012 muscle's ActiveForceLengthCurve as the muscle uses it with a rigid tendon, as everything here
+    has: OpenSim's Millard2012EquilibriumMuscle (extendFinalizeFromProperties) sets the curve's minimum value to 0
+    with a rigid tendon or fibre damping, whatever the file says (the curve's own default is 0.1)."""
+    afl = m.active_force_length or ActiveForceLength()
+    if afl.minimum_value > 0.0:
+        afl = dataclasses.replace(afl, minimum_value=0.0)
+    return afl
+
+
 def _minimum_fibre_lengths(m: Muscle, width: float) -> tuple[float, float, float]:
     """The pennation model's shortest fibre and its length along the tendon (OpenSim's
     MuscleFixedWidthPennationModel), and the muscle's clamp: for Millard 2012 also the force-length
@@ -167,7 +179,7 @@ def fibre_state(model: Model, muscles: list[str], lengths: np.ndarray) -> FibreS
     curves: dict[ActiveForceLength, list[int]] = {}
     for j, m in enumerate(ms):
         if m.kind == MILLARD:
-            curves.setdefault(m.active_force_length or ActiveForceLength(), []).append(j)
+            curves.setdefault(active_force_length_curve(m), []).append(j)
     for params, cols in curves.items():  # one evaluation per distinct curve
         f_l[:, cols] = millard_active_force_length(params, normalized[:, cols])
     return FibreState(length, normalized, pennation, f_l)

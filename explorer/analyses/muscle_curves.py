@@ -25,8 +25,8 @@ Millard2012EquilibriumMuscle: its ForceVelocityCurve and FiberForceLengthCurve, 
   OpenSim's quirk: with a rigid tendon (ignore_tendon_compliance) the muscle sets the curve's
   concentric_slope_at_vmax and eccentric_slope_at_vmax to 0 (extendFinalizeFromProperties), so
   `force_velocity` does too; `millard_force_velocity` is the curve as its parameters give it.
-  (Not a curve, so not here: a Millard muscle with fiber_damping >= 0.001 also pulls with
-  F_max fiber_damping v~ along the fibre.)
+  Not a curve: a Millard muscle also pulls with F_max beta v~ along the fibre, beta its
+  `fiber_damping` (OpenSim's default 0.1; the undamped model, 0, below 0.001).
 All checked against OpenSim in tests/analyses/test_muscle_curves.py.
 """
 
@@ -199,6 +199,19 @@ def _millard_fpe_parameters(m: Muscle) -> FiberForceLength:
 
 
 # --- by muscle ---------------------------------------------------------------------------------
+
+MIN_NONZERO_DAMPING = 0.001  # OpenSim's MIN_NONZERO_DAMPING_COEFFICIENT: below it, the undamped Millard model
+
+
+def fiber_damping(m: Muscle) -> float:
+    """beta, the fibre damping a muscle pulls with (F_max beta v~ along the fibre, dimensionless): a Millard 2012
+    muscle's fiber_damping, OpenSim's default 0.1 where the file has none and 0 below 0.001 (OpenSim then uses the
+    undamped model: Millard2012EquilibriumMuscle::extendFinalizeFromProperties); 0 for Thelen 2003's."""
+    if m.kind != MILLARD:
+        return 0.0
+    beta = m.parameter("fiber_damping", 0.1)
+    return beta if beta >= MIN_NONZERO_DAMPING else 0.0
+
 
 
 def _muscles(model: Model, muscles: list[str], what: str) -> list[Muscle]:

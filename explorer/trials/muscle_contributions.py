@@ -28,7 +28,7 @@ import numpy as np
 from explorer.analyses import static_optimization as so
 from explorer.analyses.capacity import fibre_state
 from explorer.analyses.contributions import Contributions, contributions
-from explorer.analyses.muscle_curves import force_velocity, passive_force_length
+from explorer.analyses.muscle_curves import fiber_damping, force_velocity, passive_force_length
 from explorer.dynamics import inverse_dynamics as inv
 from explorer.dynamics.evaluation import Options, Result, evaluate
 from explorer.dynamics.posture import POSTURE_COLUMNS
@@ -121,14 +121,12 @@ def muscle_forces_at_full_activation(model: Model, res: Result, time: np.ndarray
     fibre velocity from the fibre length's rate. As OpenSim's StaticOptimization: the active force is full
     activation's (Thelen's force-velocity, which depends on activation, at a = 1), scaled by a; beta is a
     Millard muscle's fiber_damping (0 for Thelen's)."""
-    from explorer.analyses.capacity import MILLARD
-
     fs = fibre_state(model, res.muscles, res.lengths)
     ms = [model.muscle(m) for m in res.muscles]
     f_max = np.array([m.max_isometric_force for m in ms])
     v_max = np.array([m.parameter("max_contraction_velocity", 10.0) * m.optimal_fiber_length for m in ms])
     velocity = np.gradient(fs.length, time, axis=0) / v_max
-    damping = np.array([m.parameter("fiber_damping", 0.0) if m.kind == MILLARD else 0.0 for m in ms])
+    damping = np.array([fiber_damping(m) for m in ms])
     cos = np.cos(fs.pennation)
     f_v = force_velocity(model, res.muscles, velocity)
     f_pe = passive_force_length(model, res.muscles, fs.normalized)

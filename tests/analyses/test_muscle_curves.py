@@ -288,3 +288,50 @@ def test_millard_curves_equal_opensims_rigid_tendon_muscles(tmp_path):
         ours_fpe = mc.passive_force_length(model, [n], grid_l[:, None])[:, 0]
         assert np.abs(ours_fv - ref_fv).max() < 1e-12 and _relative(ours_fv, ref_fv) < 1e-9
         assert np.abs(ours_fpe - ref_fpe).max() < 1e-12 and _relative(ours_fpe, ref_fpe) < 1e-9
+
+
+def test_fiber_damping_is_opensims_default_and_cut(gait2354):
+    model = explorer.load_model("LaiUhlrich2022")
+    m = model.muscle("soleus_r")
+    assert mc.fiber_damping(m) == 0.01  # the file's
+    assert mc.fiber_damping(replace(m, parameters=tuple(p for p in m.parameters if p[0] != "fiber_damping"))) == 0.1
+    assert mc.fiber_damping(replace(m, parameters=(("fiber_damping", 0.0005),))) == 0.0
+    assert mc.fiber_damping(gait2354.muscle("soleus_r")) == 0.0  # Thelen's: none
+
+
+@pytest.mark.opensim
+def test_fiber_damping_and_active_force_length_minimum_are_what_opensims_muscle_uses(tmp_path):
+    """A Millard model whose curves keep the ActiveForceLengthCurve's default minimum value 0.1, one muscle without
+    fiber_damping (OpenSim's default 0.1) and one with 0.0005 (OpenSim's undamped model): with a rigid tendon,
+    OpenSim's muscle holds the curve with minimum 0 and those dampings, and so do ours."""
+    import re
+
+    osim = opensim_or_skip()
+    from explorer.analyses import capacity
+
+    text = bundled_osim("LaiUhlrich2022").read_text()
+    text = text.replace("<minimum_value>0</minimum_value>", "<minimum_value>0.1</minimum_value>")
+    blocks = {n: re.search(rf'<Millard2012EquilibriumMuscle name="{n}">.*?</Millard2012EquilibriumMuscle>', text, re.S)
+              for n in ("soleus_r", "recfem_r")}
+    for n, edit in (("soleus_r", lambda b: re.sub(r"\s*<fiber_damping>[^<]*</fiber_damping>", "", b)),
+                    ("recfem_r", lambda b: re.sub(r"<fiber_damping>[^<]*<", "<fiber_damping>0.0005<", b))):
+        text = text.replace(blocks[n].group(0), edit(blocks[n].group(0)))
+    path = tmp_path / "lai_defaults.osim"
+    path.write_text(text)
+    model = explorer.read_osim(path)
+    assert model.muscle("soleus_r").active_force_length.minimum_value == 0.1  # as the file says
+    m = osim.Model(str(path))
+    for n in MILLARD_MUSCLES:
+        osim.Millard2012EquilibriumMuscle.safeDownCast(m.getMuscles().get(n)).set_ignore_tendon_compliance(True)
+    m.initSystem()
+    x = np.concatenate([np.linspace(0.0, 2.3, 461), [0.1, 0.25, 1.9, 2.2]])
+    for n in MILLARD_MUSCLES:
+        mus = osim.Millard2012EquilibriumMuscle.safeDownCast(m.getMuscles().get(n))
+        ref = np.array([mus.getActiveForceLengthCurve().calcValue(float(v)) for v in x])
+        ours = capacity.millard_active_force_length(capacity.active_force_length_curve(model.muscle(n)), x)
+        assert np.abs(ours - ref).max() < 1e-12, n
+        assert mc.fiber_damping(model.muscle(n)) == mus.getFiberDamping(), n
+    assert mc.fiber_damping(model.muscle("soleus_r")) == 0.1 and mc.fiber_damping(model.muscle("recfem_r")) == 0.0
+    # the fibre state of a path too long for the active range: its f_L is the curve's minimum, 0 (0.1 before)
+    fs = capacity.fibre_state(model, ["soleus_r"], np.array([[1.0]]))
+    assert fs.normalized[0, 0] > 2.0 and fs.active_force_length[0, 0] == 0.0
