@@ -132,7 +132,7 @@ class ClassroomPanel:
         view, quantity = self.state.view, self.state.quantity
         res = view.result
         choices = [m for m, t in zip(res.muscles, res.trunk) if not t]
-        q = any_quantity(quantity)  # a trial's colouring is refused in one line (a posture's question)
+        q = any_quantity(quantity)  # under a trial's colouring: the shown values, what each muscle did at that frame
         values = view.values if view.quantity.label == q.label else q.of(res, view.model)[0]
         poll = Poll(self.question.value, quantity, choices, self.answer.value, posture=res.postures[0],
                     values=values, muscles=res.muscles, exclude=res.trunk)
