@@ -2,8 +2,8 @@
 """viser's own floor for scripts/bench_server.py: the same clients against a bare viser server that computes nothing.
 
 Each tab of the bare server has the sliders the bench moves and one markdown text in the explorer's angle-table
-form; a move re-writes that text and updates SCENE scene nodes (frame positions), in one atomic batch, in viser's
-callback thread. What it costs per update is what viser itself costs per update (reading the move, queuing,
+form; a move re-writes that text and moves SCENE scene nodes (frame positions, sent as the explorer sends its
+nodes: `viser_door.send`, no per-property comparison), in one atomic batch, in viser's callback thread. What it costs per update is what viser itself costs per update (reading the move, queuing,
 serialising, compressing and sending the answer) with no physics, no panels and no redraws: the floor under the
 explorer's CPU per update. The explorer sends 12 scene messages and about 2 GUI updates per posture update.
 
@@ -31,6 +31,8 @@ def serve(port: int, scene: int) -> None:
     """The bare server (run in a process of its own by main)."""
     import viser
 
+    from explorer.app.viser_door import send
+
     server = viser.ViserServer(host="127.0.0.1", port=port, verbose=False)
 
     @server.on_client_connect
@@ -46,7 +48,7 @@ def serve(port: int, scene: int) -> None:
             with client.atomic():
                 text.content = TEXT % (-int(ankle.value), -int(knee.value), int(tilt.value))
                 for i in range(scene):
-                    nodes[i].position = (ankle.value * 0.01, i * 0.01, 0.0)
+                    send(nodes[i], "position", (ankle.value * 0.01, i * 0.01, 0.0))
 
         for s in (ankle, knee, tilt):
             s.on_update(draw)
