@@ -213,7 +213,6 @@ def fiber_damping(m: Muscle) -> float:
     return beta if beta >= MIN_NONZERO_DAMPING else 0.0
 
 
-
 def _muscles(model: Model, muscles: list[str], what: str) -> list[Muscle]:
     ms = [model.muscle(m) for m in muscles]
     unsupported = sorted({m.kind for m in ms} - {THELEN, MILLARD})
