@@ -152,7 +152,7 @@ the force, the chart over the rises, the frame's numbers, exports, and *Forces f
 5. **Static optimization** (`explorer/analyses/static_optimization.py`) on the ankle, knee and hip torques:
    F = a · F_act + F_pas with F_act = F_max f_L(l̃) f_V(ṽ) cos α and F_pas = F_max (f_PE(l̃) + β ṽ) cos α (rigid
    tendon; Thelen 2003's and Millard 2012's curves as OpenSim 4.6 computes them, checked live; Thelen's f_V at full
-   activation, as OpenSim's StaticOptimization takes it; β a Millard muscle's fibre damping), minimising
+   activation, as OpenSim's StaticOptimization takes it; β a Millard muscle's fibre damping: OpenSim's default 0.1 where the file has none, 0 below 0.001; and, as OpenSim's rigid-tendon Millard muscle holds it, its active force–length curve's minimum value 0 whatever the file says), minimising
    Σ aᵖ + Σ |r/1 N m|ᵖ with 0 ≤ a ≤ 1 and one reserve r per joint, reported frame by frame. p = 2 (the default) is a
    strictly convex QP solved by DAQP through qpsolvers; another p (`--exponent`) by SciPy's SLSQP, warm-started.
    With `--bilateral` both legs carry the torques: each leg's muscle i carries Fᵢ.
