@@ -111,10 +111,13 @@ from the kinematics alone, without force plates, in well under a second.
 ```text
 explorer contributions TRIAL [--model M | --session DIR] [--bilateral] [--pivot B|C|T] [--json] [--out F.csv]
                        [--figure F.png|svg|pdf] [--forces F.sto] [--exponent P] [--grf GRF.mot] [--muscles NAME ...]
+                       [--animation F.gif|mp4 [--colour "support contribution"|"progression contribution"|"muscle force"]
+                        [--muscle NAME]]
 ```
 
 ```bash
 explorer contributions assets/trials/opencap_sts_mocap.mot --figure contributions.png
+explorer contributions assets/trials/opencap_sts_mocap.mot --animation rises.gif --colour "muscle force"
 explorer contributions STS1 --session assets/sessions/OpenCapData_example --bilateral --json
 explorer contributions assets/trials/subject01_walk1_ik.mot --model assets/osim/subject01_simbody.osim --forces assets/forces/subject01_walk1_CMC_Actuation_force.sto
 ```
@@ -122,7 +125,9 @@ explorer contributions assets/trials/subject01_walk1_ik.mot --model assets/osim/
 In Python, `mc = explorer.muscle_contributions(model, "STS1.mot")` returns arrays (`mc.pivot.forces` (T, M) N,
 `mc.pivot.contributions.muscles` (T, 2, M) m/s², ...) and `explorer.contributions_table(mc)` a DataFrame. In the
 GUI, **Trial › What each muscle did**: *Compute forces and contributions*, then *Colour muscles by* a contribution or
-the force, the chart over the rises, the frame's numbers, exports, and *Forces from a file*.
+the force, the chart over the rises, the frame's numbers, exports, and *Forces from a file*; under such a colouring,
+**Export › Trial animation** draws the recording frame by frame coloured by what each muscle did, as `--animation`
+does (on a scale fixed over the trial; grey where not computed).
 
 ![Trial › What each muscle did at 1440×900: the muscles coloured by their support contribution during the first rise's momentum transfer (the vasti red), the summary with the closure and the reserves, the chart over the rises](contributions.png)
 

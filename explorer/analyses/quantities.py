@@ -97,6 +97,9 @@ TRIAL_QUANTITIES: dict[str, Quantity] = {
 }
 
 
+BY_TRIAL_NAME: dict[str, Quantity] = {q.name.replace("_", " "): q for q in TRIAL_QUANTITIES.values()}  # "muscle force"
+
+
 def any_quantity(label: str) -> Quantity:
     """A posture's quantity (QUANTITIES) or a trial's (TRIAL_QUANTITIES), by label."""
     q = QUANTITIES.get(label) or TRIAL_QUANTITIES.get(label)

@@ -14,8 +14,8 @@ import threading
 import numpy as np
 
 import explorer
-from explorer.analyses.quantities import Quantity, trial_values
-from explorer.figures.colors import symmetric_limit
+from explorer.analyses.quantities import Quantity
+from explorer.figures.animation import trial_colours
 
 
 class TrialContributions:
@@ -78,23 +78,21 @@ class TrialContributions:
             return np.zeros(len(self._state.muscles)), 1.0
         values, limit = self._scaled(q, mc)
         f = int(np.clip(frame, 0, len(values) - 1))
-        return np.nan_to_num(values[f]), limit
+        return values[f].copy(), limit
 
     def along(self, q: Quantity) -> tuple[np.ndarray, float]:
         """(T, M) a TRIAL_QUANTITIES quantity at every frame of the tab's trial (0 where not computed) and the
         trial's colour scale: what `at` gives frame by frame (a trial animation's colours). Computed first if it
         is not yet (blocking, from a panel's worker)."""
-        mc = self.current() or self.compute()
-        values, limit = self._scaled(q, mc)
-        return np.nan_to_num(values), limit
+        return self._scaled(q, self.current() or self.compute())
 
     def _scaled(self, q, mc):
-        """(T, M) the quantity with NaN where not computed, and its scale: the 98th percentile of the computed frames."""
+        """(T, M) the quantity, 0 where not computed, and its scale over the computed frames (animation.trial_colours),
+        kept for the trial: scrubbing the timeline is a lookup."""
         welded = self._state.options.welded_foot
         key = (id(mc), q.key, welded)
         hit = self._scales.get(key)
         if hit is None or hit[0] is not mc:
-            values = trial_values(q, mc, welded)
-            hit = (mc, values, symmetric_limit(values[mc.computed]))
+            hit = (mc, *trial_colours(q, contributions=mc, welded_foot=welded))
             self._scales = {key: hit}
         return hit[1], hit[2]

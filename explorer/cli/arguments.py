@@ -128,6 +128,6 @@ def _add_strength_option(p: argparse.ArgumentParser) -> None:
                    help="scale a muscle's or group's F_max, e.g. quadriceps=0.6 (repeatable)")
 
 
-def _check_folder(out: Path) -> None:
+def _check_folder(out: Path, flag: str = "--out") -> None:
     if not out.parent.is_dir():
-        raise InputError(f"--out {out}: its folder {str(out.parent)!r} does not exist")
+        raise InputError(f"{flag} {out}: its folder {str(out.parent)!r} does not exist")

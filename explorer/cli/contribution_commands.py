@@ -13,6 +13,7 @@ import sys
 import time
 from pathlib import Path
 
+from explorer.analyses.quantities import BY_TRIAL_NAME
 from explorer.cli.arguments import _add_model_options, _check_folder, _positive, load_model
 from explorer.cli.session import print_notes
 from explorer.dynamics.evaluation import Options
@@ -39,8 +40,17 @@ def add_parser(sub) -> argparse.ArgumentParser:
                     help="the contributions chart over the rises, mean +- SD (repeatable)")
     cc.add_argument("--muscles", nargs="+", metavar="NAME", help="the chart's muscles or groups (default: gluteus "
                     "maximus, vasti, hamstrings, rectus femoris, gastrocnemius, soleus, and gravity)")
+    cc.add_argument("--animation", type=Path, action="append", default=[], metavar="F.gif|mp4",
+                    help="the recording drawn frame by frame as the sagittal figure, each muscle coloured by what it "
+                    "did (--colour), on a scale fixed over the trial (repeatable; MP4 needs PyAV)")
+    cc.add_argument("--colour", choices=COLOURS, default=COLOURS[0],
+                    help="the animation's colouring (default: support contribution)")
+    cc.add_argument("--muscle", metavar="NAME", help="the animation's highlighted muscle (default: rectus femoris)")
     _add_model_options(cc)
     return cc
+
+
+COLOURS = tuple(BY_TRIAL_NAME)  # "support contribution", "progression contribution", "muscle force"
 
 
 def _trial_and_model(args):
@@ -77,9 +87,14 @@ def cmd_contributions(args) -> None:
     for path in args.figure:
         if path.suffix.lower() not in cf.FORMATS:
             raise InputError(f"--figure {path}: use a .png, .svg or .pdf file name")
-        _check_folder(path)
+        _check_folder(path, "--figure")
+    for path in args.animation:
+        if path.suffix.lower().lstrip(".") not in ("gif", "mp4"):
+            raise InputError(f"--animation {path}: use a .gif or .mp4 file name")
+        _check_folder(path, "--animation")
     t, model = _trial_and_model(args)
     print_notes(t.notes)
+    selected = _highlighted(args.muscle, model) if args.animation else None
     start = time.perf_counter()
     mc = muscle_contributions(model, t, Options(args.pivot, args.bilateral), args.exponent, args.forces)
     elapsed = time.perf_counter() - start
@@ -98,6 +113,38 @@ def cmd_contributions(args) -> None:
     for path in args.figure:
         cf.export(mc, path, names, title=f"{t.name}: contributions ({model.name})")
         print(f"{path}: contributions over {mc.repetitions.count} rises", file=log)
+    for path in args.animation:
+        path.write_bytes(animation(model, mc, args, selected, path.suffix.lower().lstrip(".")))
+        print(f"{path}: {len(mc.time)} frames coloured by {args.colour}", file=log)
+
+
+def _highlighted(name, model) -> str:
+    from explorer.analyses.groups import model_muscle
+    from explorer.cli.arguments import unknown_name
+    from explorer.dynamics.evaluation import right_side_muscles
+
+    muscles = list(right_side_muscles(model))
+    if name is None:
+        return model_muscle("rect_fem_r", muscles) or muscles[0]
+    own = model_muscle(name, muscles) or model_muscle(f"{name}_r", muscles)
+    if own is None:
+        raise unknown_name("--muscle", name, f"a right-side muscle of {model.name}", muscles)
+    return own
+
+
+def animation(model, mc, args, selected, fmt) -> bytes:
+    """The recording as `fmt` ("gif" or "mp4"), each muscle coloured by --colour at each frame (as the explorer's
+    Trial animation under that colouring)."""
+    from explorer.dynamics.evaluation import evaluate
+    from explorer.figures import animation as an
+    from explorer.figures import outlines
+
+    q = BY_TRIAL_NAME[args.colour]
+    res = evaluate(model, mc.trial.postures, options=Options(args.pivot, args.bilateral), paths=True)
+    values, limit = an.trial_colours(q, contributions=mc)
+    outliner = outlines.Outliner(outlines.model_meshes(model, res.bodies), an.ROTATION_STEP)
+    return an.trial_animation(res, outliner, values, limit, selected, q.label, q.unit, q.scale, mc.trial.time,
+                              mc.trial.name, fmt)
 
 
 def _chart_names(mc, wanted) -> list[str]:

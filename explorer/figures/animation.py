@@ -147,6 +147,24 @@ def _encode_mp4(av, frames, fps, crf, path):
             out.mux(packet)
 
 
+def trial_colours(q, res=None, model=None, strength=None, contributions=None, welded_foot=False) -> tuple[np.ndarray, float]:
+    """(T, M) what colours each muscle at each frame of a trial (core units) and the colour scale fixed over the
+    trial (`symmetric_limit`): a posture's quantity (explorer.analyses.quantities) from `res`, the trial evaluated
+    at every frame; a recorded trial's (TRIAL_QUANTITIES: contribution, force) from its MuscleContributions, 0
+    where not computed, the scale over the computed frames (the welded-foot chain's with `welded_foot`)."""
+    from explorer.analyses.quantities import trial_values
+    from explorer.errors import InputError
+    from explorer.figures.colors import symmetric_limit
+
+    if q.trial:
+        if contributions is None:
+            raise InputError(f"{q.label}: compute the trial's contributions first")
+        values = trial_values(q, contributions, welded_foot)
+        return np.nan_to_num(values), symmetric_limit(values[contributions.computed])
+    values = q.of(res, model, strength)
+    return values, symmetric_limit(values)
+
+
 def trial_animation(res, outliner, values, limit, selected, qlabel, unit, scale, times, title, fmt,
                     presentation=False, progress=None, cancel=None) -> bytes:
     """The whole trial `res` (evaluated with paths at every frame of `times`) as GIF or MP4 bytes."""

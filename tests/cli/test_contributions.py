@@ -109,6 +109,11 @@ def test_forces_from_opensims_cmc():
     (["--welded-foot"], "always computed beside"),
     (["--exponent", "0"], "greater than 0"),
     (["--muscles", "nosuch"], "neither a muscle"),
+    (["--animation", "x.avi"], "use a .gif or .mp4 file name"),
+    (["--animation", "/no/such/folder/x.gif"], "--animation /no/such/folder/x.gif: its folder"),
+    (["--figure", "/no/such/folder/x.png"], "--figure /no/such/folder/x.png: its folder"),
+    (["--animation", "x.gif", "--muscle", "vasti"], "--muscle 'vasti': not a right-side muscle"),
+    (["--animation", "x.gif", "--colour", "support"], "invalid choice"),
 ])
 def test_bad_input_is_one_line_and_status_2(args, says):
     r = run_cli("contributions", str(STS), *args)
@@ -131,3 +136,21 @@ def test_a_walk_is_computed_on_its_right_foot_stance_with_the_grf():
 def test_a_session_trial_it_does_not_have():
     r = run_cli("contributions", "walk9", "--session", str(SESSION))
     assert r.returncode == 2 and "no trial 'walk9'" in r.stderr
+
+
+def test_an_animation_coloured_by_what_each_muscle_did(tmp_path):
+    """The synthetic rise as a GIF coloured by each muscle's force: the seated frame (not computed) has no muscle
+    coloured, the rising ones have; the same frames as the explorer's Trial animation under that colouring."""
+    from PIL import Image, ImageSequence
+
+    from tests.support import saturated
+
+    out = tmp_path / "rise.gif"
+    r = run_cli("contributions", str(ASSETS / "trials" / "synthetic_sit_to_stand.csv"), "--animation", str(out),
+                "--colour", "muscle force", "--muscle", "vas_int_r")
+    assert r.returncode == 0, r.stderr
+    assert f"{out}: 79 frames coloured by muscle force" in r.stdout
+    frames = [f.copy() for f in ImageSequence.Iterator(Image.open(out))]
+    assert len(frames) > 10
+    seated = saturated(frames[0])
+    assert seated < 200 and max(saturated(f) for f in frames) > seated + 150

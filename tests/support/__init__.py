@@ -159,3 +159,10 @@ def run_launch(*args, cwd=None):
         for n, level in saved[2].items():
             logging.getLogger(n).setLevel(level)
     return subprocess.CompletedProcess(["python", "launch.py", *argv], code, out.getvalue(), err.getvalue())
+
+
+def saturated(frame) -> int:
+    """Pixels of a strong colour left of the colour bar in a sagittal-figure frame (PIL image): the muscles doing
+    much (the colour map's ends, not the grey of zero), and the orange whole-body COM with its legend in every frame."""
+    f = np.asarray(frame.convert("RGB"), int)[:, :int(0.8 * frame.width)]
+    return int((np.abs(f[..., 0] - f[..., 2]) > 80).sum())

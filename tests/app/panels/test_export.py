@@ -9,16 +9,10 @@ from PIL import Image, ImageSequence
 
 from explorer.app.exports_folder import trial_export_name
 from explorer.trials.trial import SYNTHETIC_TRIAL
+from tests.support import saturated
 from tests.support.viser_ws import client_for, run_isolated, running_app
 
 QUANTITY = "Support contribution (trial)"
-
-
-def saturated(frame) -> int:
-    """Pixels of a strong colour left of the colour bar: the muscles doing much (the colour map's ends, not the
-    grey of zero), and the orange whole-body COM with its legend in every frame."""
-    f = np.asarray(frame.convert("RGB"), int)[:, :int(0.8 * frame.width)]
-    return int((np.abs(f[..., 0] - f[..., 2]) > 80).sum())
 
 
 def test_a_trial_animation_coloured_by_contributions(tmp_path):
