@@ -8,6 +8,7 @@ one a line on stderr; the summary on stdout names the top muscles for support an
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import json
 import sys
 import time
@@ -91,6 +92,8 @@ def cmd_contributions(args) -> None:
     for path in args.animation:
         if path.suffix.lower().lstrip(".") not in ("gif", "mp4"):
             raise InputError(f"--animation {path}: use a .gif or .mp4 file name")
+        if path.suffix.lower() == ".mp4" and importlib.util.find_spec("av") is None:
+            raise InputError(f"--animation {path}: MP4 needs PyAV: pip install 'explorer[video]' (GIF works without it)")
         _check_folder(path, "--animation")
     t, model = _trial_and_model(args)
     print_notes(t.notes)
