@@ -154,3 +154,15 @@ def test_an_animation_coloured_by_what_each_muscle_did(tmp_path):
     assert len(frames) > 10
     seated = saturated(frames[0])
     assert seated < 200 and max(saturated(f) for f in frames) > seated + 150
+
+
+def test_an_mp4_without_pyav_is_refused_before_computing(monkeypatch, capsys, tmp_path):
+    import importlib.util
+
+    from explorer.cli import commands
+
+    real = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: None if name == "av" else real(name, *a))
+    assert commands.main(["contributions", str(STS), "--animation", str(tmp_path / "x.mp4")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: --animation") and "MP4 needs PyAV" in err and err.count("\n") == 1
