@@ -44,6 +44,12 @@ def model_muscle(name: str, muscles) -> str | None:
     return None
 
 
+def default_muscle(muscles) -> str:
+    """The muscle shown selected until one is chosen (the explorer's tab, the CLI's animations): the rectus femoris
+    under the model's own name, else the first."""
+    return model_muscle("rect_fem_r", muscles) or muscles[0]
+
+
 def names_known(names, muscles) -> bool:
     """Every name is a muscle among `muscles` or a group with a member among them (a strength what-if's keys)."""
     return all(any(m in muscles for m in GROUPS.get(k, (k,))) for k in names)

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 import explorer
-from explorer.analyses.groups import model_muscle, names_known
+from explorer.analyses.groups import default_muscle, names_known
 from explorer.analyses.quantities import QUANTITIES, Quantity, any_quantity
 from explorer.app.state_contributions import TrialContributions
 from explorer.app.state_session import SessionMixin
@@ -59,10 +59,6 @@ class View:
     grid: object | None  # the shared GridData of this model and options, once computed
     model: explorer.Model
     hidden: bool = False  # predict, then reveal: the muscle values are not shown until the reveal
-
-
-def default_muscle(muscles):
-    return model_muscle("rect_fem_r", muscles) or muscles[0]
 
 
 class TabState(TeachingMixin, SessionMixin):

@@ -122,13 +122,13 @@ def cmd_contributions(args) -> None:
 
 
 def _highlighted(name, model) -> str:
-    from explorer.analyses.groups import model_muscle
+    from explorer.analyses.groups import default_muscle, model_muscle
     from explorer.cli.arguments import unknown_name
     from explorer.dynamics.evaluation import right_side_muscles
 
     muscles = list(right_side_muscles(model))
     if name is None:
-        return model_muscle("rect_fem_r", muscles) or muscles[0]
+        return default_muscle(muscles)
     own = model_muscle(name, muscles) or model_muscle(f"{name}_r", muscles)
     if own is None:
         raise unknown_name("--muscle", name, f"a right-side muscle of {model.name}", muscles)
