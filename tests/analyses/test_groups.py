@@ -1,3 +1,4 @@
+"""explorer/analyses/groups.py: the muscle groups and the names muscles go by in each model."""
 
 
 def test_the_default_muscle_is_the_rectus_femoris_under_the_models_own_name():
