@@ -79,6 +79,31 @@ def wheel_venv(tmp_path_factory):
     return tmp, py, site
 
 
+_COMPUTE = ("import explorer; r = explorer.evaluate(explorer.load_model(), [[0, 90, -90, 0]]); "
+            "print(r.support.shape[1], explorer.jit.CACHE_DIR)")
+
+
+@pytest.mark.slow
+def test_a_read_only_install_computes_and_writes_nothing_into_itself(wheel_venv):
+    """The installed package made read-only: it loads, compiles its loops (cached in the user's cache
+    folder, here the wheel venv's own, fresh: this test runs before the serving one) and computes; no file
+    appears inside the package."""
+    tmp_path, py, site = wheel_venv
+    pkg = site / "explorer"
+    before = {p for p in pkg.rglob("*")}
+    subprocess.run(["chmod", "-R", "a-w", str(pkg)], check=True)
+    try:
+        env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "user-cache")}
+        for _ in range(2):  # compile, then load from the cache
+            out = subprocess.run([str(py), "-c", _COMPUTE], cwd="/", env=env, capture_output=True, text=True, timeout=600)
+            assert out.returncode == 0, out.stderr[-2000:]
+            assert out.stdout.split()[1].startswith(str(tmp_path / "user-cache")), out.stdout
+        assert list((tmp_path / "user-cache").rglob("*.nbi")), "nothing was cached in the user's cache folder"
+        assert {p for p in pkg.rglob("*")} - before == set()
+    finally:
+        subprocess.run(["chmod", "-R", "u+w", str(pkg)], check=True)
+
+
 @pytest.mark.slow
 def test_a_wheel_installed_from_a_clone_serves_the_explorer_from_any_folder(wheel_venv):
     """`explorer serve --port P` run from / serves the page, with the package and its bundled data read
@@ -90,8 +115,10 @@ def test_a_wheel_installed_from_a_clone_serves_the_explorer_from_any_folder(whee
                             "print(l.ASSETS)"], cwd="/", check=True, capture_output=True, text=True).stdout.split()
     assert all(w.startswith(str(venv)) for w in where), where
     port = free_port()
+    # the wheel's own user cache folder: run after the read-only test on one worker, its compiled loops load here
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "user-cache")}
     p = subprocess.Popen([str(exe), "serve", "--port", str(port), "--exports", str(tmp_path / "exports")], cwd="/",
-                         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+                         env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     watchdog = threading.Timer(180, p.kill)  # a server that never says it serves ends the loop below
     watchdog.start()
     try:
@@ -108,30 +135,6 @@ def test_a_wheel_installed_from_a_clone_serves_the_explorer_from_any_folder(whee
         watchdog.cancel()
         p.terminate()
         p.communicate(timeout=30)
-
-
-_COMPUTE = ("import explorer; r = explorer.evaluate(explorer.load_model(), [[0, 90, -90, 0]]); "
-            "print(r.support.shape[1], explorer.jit.CACHE_DIR)")
-
-
-@pytest.mark.slow
-def test_a_read_only_install_computes_and_writes_nothing_into_itself(wheel_venv):
-    """The installed package made read-only: it loads, compiles its loops (cached in the user's cache
-    folder, here a fresh one) and computes; no file appears inside the package."""
-    tmp_path, py, site = wheel_venv
-    pkg = site / "explorer"
-    before = {p for p in pkg.rglob("*")}
-    subprocess.run(["chmod", "-R", "a-w", str(pkg)], check=True)
-    try:
-        env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "user-cache")}
-        for _ in range(2):  # compile, then load from the cache
-            out = subprocess.run([str(py), "-c", _COMPUTE], cwd="/", env=env, capture_output=True, text=True, timeout=600)
-            assert out.returncode == 0, out.stderr[-2000:]
-            assert out.stdout.split()[1].startswith(str(tmp_path / "user-cache")), out.stdout
-        assert list((tmp_path / "user-cache").rglob("*.nbi")), "nothing was cached in the user's cache folder"
-        assert {p for p in pkg.rglob("*")} - before == set()
-    finally:
-        subprocess.run(["chmod", "-R", "u+w", str(pkg)], check=True)
 
 
 @pytest.mark.slow
