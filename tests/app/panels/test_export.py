@@ -1,6 +1,7 @@
 """The Export panel's trial animation under a colouring of what each muscle did: the frames coloured by each
 frame's contribution on the trial's fixed scale (computed first if not yet), through the server as a tab asks."""
 
+import asyncio
 import io
 import time
 
@@ -29,7 +30,7 @@ def test_a_trial_animation_coloured_by_contributions(tmp_path):
             path = tmp_path / "exports" / name
             end = time.time() + 240
             while not path.exists() and time.time() < end and not c.red_notifications:
-                await __import__("asyncio").sleep(0.2)
+                await asyncio.sleep(0.2)
             assert not c.red_notifications, c.red_notifications
             await c.close()
             return path, tab.state.contributions.current(), tab.state.trial
